@@ -1,0 +1,270 @@
+"""Build the clips a design names, incrementally, and write their manifest.
+
+A design lists its stimuli as :class:`ClipSpec` rows; :func:`build_clips` renders each one with the
+model named by ``make["model"]`` (see :data:`MODELS`), writes the clip, its curve CSV beside it
+(same stem, ``.csv``) and ``manifest.csv`` in ``out_dir``.
+
+Manifest columns: ``stimulus, file, curve, fps, frames, sha256, spec_hash``, then one column per
+factor (union over the specs, in first-seen order). ``spec_hash`` covers the spec, the render
+parameters and the source of the ``stimuli`` package and its data files, so a code or data change
+re-renders; a clip is skipped only when its ``spec_hash`` matches and its file still has the
+recorded sha256 and its curve CSV exists.
+
+Examples
+--------
+>>> import tempfile, pathlib
+>>> out = pathlib.Path(tempfile.mkdtemp())
+>>> specs = [ClipSpec("s1", "s1.mp4", {"profile": "model"}, {})]
+>>> build_clips(specs, out, progress=False).name
+'manifest.csv'
+"""
+
+from __future__ import annotations
+
+import csv
+import hashlib
+import json
+import os
+import sys
+from collections.abc import Callable, Mapping, Sequence
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
+
+from stimuli.clip import Clip, write_curve_csv
+from stimuli.placeholder import render_placeholder
+from stimuli.video import CODECS, encode
+
+FIXED_COLUMNS = ("stimulus", "file", "curve", "fps", "frames", "sha256", "spec_hash")
+
+Model = Callable[..., Clip]
+
+
+@dataclass(frozen=True)
+class ClipSpec:
+    """One clip to build.
+
+    Attributes
+    ----------
+    stimulus : str
+        Stimulus id.
+    file : str
+        Clip path relative to ``out_dir``, e.g. ``"blink-SL-09-c1-e1.mp4"``; ``.mp4`` → H.264,
+        ``.webm`` → VP9.
+    levels : Mapping[str, str]
+        Factor → level.
+    make : Mapping[str, str | int | float]
+        Generator parameters; empty or ``{"model": "placeholder"}`` gives a placeholder clip.
+    """
+
+    stimulus: str
+    file: str
+    levels: Mapping[str, str]
+    make: Mapping[str, str | int | float]
+
+
+def _models() -> dict[str, Model]:
+    models: dict[str, Model] = {"placeholder": render_placeholder}
+    try:  # the real models live in render.py; keep the placeholder usable on its own
+        from stimuli.render import MODELS as real
+    except ImportError:
+        real = {}
+    models.update(real)
+    return models
+
+
+@lru_cache(maxsize=1)
+def _code_hash() -> str:
+    """Hash of the package's source and data, so changing a model re-renders its clips."""
+    root = Path(__file__).resolve().parent
+    digest = hashlib.sha256()
+    for path in sorted([*root.glob("*.py"), *root.glob("data/**/*")]):
+        if path.is_file() and path.name != "build.py":
+            digest.update(path.relative_to(root).as_posix().encode())
+            digest.update(path.read_bytes())
+    return digest.hexdigest()
+
+
+def spec_hash(spec: ClipSpec, fps: int, width: int, height: int) -> str:
+    """Hash of everything that determines a clip's bytes."""
+    payload = {
+        "stimulus": spec.stimulus, "file": spec.file, "levels": dict(spec.levels),
+        "make": dict(spec.make), "fps": fps, "width": width, "height": height,
+        "code": _code_hash(),
+    }
+    return hashlib.sha256(json.dumps(payload, sort_keys=True, default=str).encode()).hexdigest()
+
+
+def file_sha256(path: Path) -> str:
+    """sha256 of a file's bytes."""
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def curve_path(file: str) -> str:
+    """The curve CSV of clip ``file`` (same folder and stem)."""
+    return Path(file).with_suffix(".csv").as_posix()
+
+
+def _validate(specs: Sequence[ClipSpec], fps: int, width: int, height: int) -> list[str]:
+    """Check specs and render parameters; return the factor names in first-seen order."""
+    if fps < 1:
+        raise ValueError(f"fps: must be >= 1, got {fps}")
+    for name, value in (("width", width), ("height", height)):
+        if value < 16 or value % 2:
+            raise ValueError(f"{name}: must be even and >= 16, got {value}")
+    models = _models()
+    seen_ids: set[str] = set()
+    seen_files: set[str] = set()
+    factors: list[str] = []
+    for spec in specs:
+        where = f"stimulus {spec.stimulus!r}"
+        if spec.stimulus in seen_ids:
+            raise ValueError(f"{where}: duplicate stimulus id")
+        seen_ids.add(spec.stimulus)
+        rel = Path(spec.file)
+        if rel.is_absolute() or ".." in rel.parts or rel.suffix.lower() not in CODECS:
+            raise ValueError(f"{where}: file {spec.file!r} must be a relative .mp4/.webm path")
+        for taken in (rel.as_posix(), curve_path(spec.file)):
+            if taken in seen_files:
+                raise ValueError(f"{where}: file {spec.file!r} collides with another clip")
+            seen_files.add(taken)
+        model = str(spec.make.get("model", "placeholder"))
+        if model not in models:
+            raise ValueError(f"{where}: unknown make key 'model' value {model!r}; "
+                             f"choose one of {sorted(models)}")
+        for factor in spec.levels:
+            if factor in FIXED_COLUMNS:
+                raise ValueError(f"{where}: factor name {factor!r} clashes with a manifest column")
+            if factor not in factors:
+                factors.append(factor)
+    return factors
+
+
+def _read_manifest(path: Path) -> dict[str, dict[str, str]]:
+    if not path.exists():
+        return {}
+    with path.open(newline="") as fh:
+        return {row["stimulus"]: row for row in csv.DictReader(fh) if row.get("stimulus")}
+
+
+def _is_current(row: dict[str, str] | None, digest: str, out_dir: Path, spec: ClipSpec) -> bool:
+    if row is None or row.get("spec_hash") != digest or row.get("file") != spec.file:
+        return False
+    clip, curve = out_dir / spec.file, out_dir / curve_path(spec.file)
+    return clip.is_file() and curve.is_file() and file_sha256(clip) == row.get("sha256")
+
+
+def _render(spec: ClipSpec, out_dir: Path, fps: int, width: int, height: int,
+            digest: str) -> dict[str, str]:
+    model = _models()[str(spec.make.get("model", "placeholder"))]
+    clip = model(spec.stimulus, dict(spec.make), fps=fps, width=width, height=height)
+    target = out_dir / spec.file
+    encode(clip.frames, target, fps=fps)
+    write_curve_csv(out_dir / curve_path(spec.file), clip.curve, fps)
+    return {
+        "stimulus": spec.stimulus, "file": spec.file, "curve": curve_path(spec.file),
+        "fps": str(fps), "frames": str(len(clip.frames)), "sha256": file_sha256(target),
+        "spec_hash": digest,
+    }
+
+
+def _write_manifest(path: Path, rows: list[dict[str, str]], factors: list[str]) -> None:
+    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
+    with tmp.open("w", newline="") as fh:
+        writer = csv.DictWriter(fh, fieldnames=[*FIXED_COLUMNS, *factors], extrasaction="ignore")
+        writer.writeheader()
+        writer.writerows(rows)
+    os.replace(tmp, path)
+
+
+def _progress(done: int, total: int, rendered: int) -> None:
+    width = 30
+    filled = int(width * done / total) if total else width
+    bar = "#" * filled + "-" * (width - filled)
+    end = "\n" if done == total else ""
+    print(f"\rclips [{bar}] {done}/{total} ({rendered} rendered)", end=end, file=sys.stderr,
+          flush=True)
+
+
+def build_clips(specs: Sequence[ClipSpec], out_dir: Path, *, fps: int = 30, width: int = 320,
+                height: int = 240, progress: bool = True) -> Path:
+    """Render every clip of ``specs`` into ``out_dir`` and write ``manifest.csv``.
+
+    Parameters
+    ----------
+    specs : Sequence[ClipSpec]
+        The clips; ids and files must be unique.
+    out_dir : pathlib.Path
+        Destination folder (created if missing).
+    fps, width, height : int
+        Render parameters shared by all clips (width and height even).
+    progress : bool
+        Print a progress bar on stderr.
+
+    Returns
+    -------
+    pathlib.Path
+        The manifest path, ``out_dir / "manifest.csv"``.
+
+    Raises
+    ------
+    ValueError
+        Naming the stimulus and the ``make`` key for unknown models or parameters, or the field
+        for bad render parameters, duplicate ids or colliding files.
+
+    Notes
+    -----
+    Clips are rendered on a small thread pool (frame drawing is numpy, encoding is an ffmpeg
+    subprocess, both release the GIL). The manifest is written even if a render fails midway, so
+    the clips already rendered are not rendered again.
+    """
+    out_dir = Path(out_dir)
+    factors = _validate(specs, fps, width, height)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    manifest = out_dir / "manifest.csv"
+    old = _read_manifest(manifest)
+    rows: dict[str, dict[str, str]] = {}
+    todo: list[tuple[ClipSpec, str]] = []
+    for spec in specs:
+        digest = spec_hash(spec, fps, width, height)
+        row = old.get(spec.stimulus)
+        if _is_current(row, digest, out_dir, spec):
+            rows[spec.stimulus] = dict(row)  # type: ignore[arg-type]
+        else:
+            todo.append((spec, digest))
+    try:
+        _render_all(todo, rows, out_dir, fps, width, height, len(specs), progress)
+    finally:
+        ordered = []
+        for spec in specs:
+            if spec.stimulus in rows:
+                ordered.append({**rows[spec.stimulus], **{f: spec.levels.get(f, "")
+                                                            for f in factors}})
+        _write_manifest(manifest, ordered, factors)
+    return manifest
+
+
+def _render_all(todo: list[tuple[ClipSpec, str]], rows: dict[str, dict[str, str]],
+                out_dir: Path, fps: int, width: int, height: int, total: int,
+                progress: bool) -> None:
+    skipped = total - len(todo)
+    if progress:
+        _progress(skipped, total, 0)
+    if not todo:
+        return
+    workers = max(1, min(len(todo), os.cpu_count() or 1, 8))
+    with ThreadPoolExecutor(max_workers=workers) as pool:
+        futures = [pool.submit(_render, s, out_dir, fps, width, height, d) for s, d in todo]
+        errors: list[BaseException] = []
+        for done, future in enumerate(futures, start=1):
+            try:
+                row = future.result()
+            except Exception as exc:  # keep the others' rows; re-raise after the pool drains
+                errors.append(exc)
+                continue
+            rows[row["stimulus"]] = row
+            if progress:
+                _progress(skipped + done, total, done)
+    if errors:
+        raise errors[0]
