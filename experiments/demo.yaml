@@ -1,0 +1,56 @@
+# A short blink study to try perceptlab: 2 practice trials, then 18 clips rated for naturalness.
+# Build its clips with `perceptlab stimuli build experiments/demo.yaml` (make run does it).
+slug: demo
+title: How natural is this blink?
+description: A demo of a blink naturalness study (3 profiles x 2 durations x 3 exemplars).
+target_participants: 10
+consent: |
+  This is a **demo study**. You will watch 20 short clips of an eye blinking and rate how
+  natural each blink looks. It takes about three minutes. Your ratings are stored with a random
+  id; nothing else about you is recorded.
+
+  Press **Enter** (or click the button) if you agree to take part.
+instructions: |
+  Each trial shows one short clip of a blink.
+
+  1. Press **Space** (or click the clip) to play it. You can play each clip once.
+  2. When it has ended, rate how natural the blink looked, from **1** (very unnatural) to
+     **7** (very natural), by pressing a digit key or clicking a number.
+
+  The first two trials are practice.
+end_message: Thank you! Your ratings are stored.
+completion_code: DEMO2026
+scale:
+  type: likert
+  points: 7
+  anchors:
+    1: very unnatural
+    4: neutral
+    7: very natural
+  question: How natural did the blink look?
+playback:
+  self_initiated: true
+  replays: false
+factors:
+  - name: profile
+    levels: [model, linear, ease]
+  - name: duration
+    levels: ["9", "13"]
+stimuli_file: demo.csv
+blocks:
+  order: random
+  shuffle: true
+practice:
+  stimuli:
+    - {id: practice-1, file: practice-1.mp4, make: {model: placeholder}}
+    - {id: practice-2, file: practice-2.mp4, make: {model: placeholder}}
+clips:
+  dir: ../stimuli/clips/demo
+  fps: 30
+  width: 320
+  height: 240
+analysis:
+  dv: response
+  within: [profile, duration]
+  posthoc: [profile]
+  adjust: bonferroni

@@ -1,0 +1,62 @@
+"""The FastAPI application: participant pages, the participant API and the clips."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from fastapi import FastAPI, Request
+from fastapi.exceptions import RequestValidationError
+from fastapi.responses import JSONResponse
+from fastapi.staticfiles import StaticFiles
+
+from server.config import Settings, get_settings
+from server.db import make_engine, make_sessionmaker
+from server.errors import ApiError, api_error_handler
+from server.migrate import is_current
+from server.registry import Registry
+from server.routes import api, pages
+
+STATIC = Path(__file__).resolve().parent.parent / "web" / "static"
+
+
+def create_app(settings: Settings | None = None) -> FastAPI:
+    settings = settings or get_settings()
+    engine = make_engine(settings.database_url)
+    if not is_current(engine):
+        raise RuntimeError(
+            f"the database {engine.url.render_as_string()} is not up to date: "
+            "run 'perceptlab db upgrade' first"
+        )
+    sessions = make_sessionmaker(engine)
+    registry = Registry(sessions)
+    registry.load_folder(settings.experiments_dir)
+
+    app = FastAPI(title="perceptlab", version="0.1.0")
+    app.state.settings, app.state.sessions, app.state.registry = settings, sessions, registry
+    app.add_exception_handler(ApiError, api_error_handler)
+    app.add_exception_handler(RequestValidationError, _validation_error)
+    app.middleware("http")(_limit_body(settings.max_body_bytes))
+    app.mount("/static", StaticFiles(directory=STATIC), name="static")
+    app.include_router(api.router)
+    app.include_router(pages.router)
+    return app
+
+
+async def _validation_error(_request: Request, error: RequestValidationError) -> JSONResponse:
+    detail = [
+        {"loc": list(item["loc"]), "msg": item["msg"], "type": item["type"]}
+        for item in error.errors()
+    ]
+    return JSONResponse({"detail": detail}, status_code=422)
+
+
+def _limit_body(limit: int):
+    async def middleware(request: Request, call_next):
+        length = request.headers.get("content-length")
+        if length is not None and (not length.isdigit() or int(length) > limit):
+            message = f"request body is larger than {limit} bytes"
+            body = {"detail": [{"loc": ["body"], "msg": message, "type": "too_large"}]}
+            return JSONResponse(body, status_code=413)
+        return await call_next(request)
+
+    return middleware

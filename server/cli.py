@@ -1,0 +1,195 @@
+"""The `perceptlab` command. Every subcommand reads the same settings (DATABASE_URL, ...)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from server.config import get_settings
+from server.design_file import DesignError, load_design
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = _parser()
+    args = parser.parse_args(argv)
+    if not hasattr(args, "run"):
+        parser.print_help()
+        return 2
+    try:
+        return args.run(args) or 0
+    except DesignError as error:
+        print(error, file=sys.stderr)
+        return 1
+    except (ValueError, RuntimeError) as error:
+        print(f"perceptlab: {error}", file=sys.stderr)
+        return 1
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="perceptlab", description=__doc__)
+    commands = parser.add_subparsers(title="commands")
+
+    serve = commands.add_parser("serve", help="serve every design in a folder")
+    serve.add_argument("--host", default="127.0.0.1")
+    serve.add_argument("--port", type=int, default=8000)
+    serve.add_argument("--experiments", type=Path, help="folder of designs (default experiments/)")
+    serve.add_argument("--workers", type=int, default=1)
+    serve.set_defaults(run=_serve)
+
+    db = commands.add_parser("db", help="database commands")
+    db_commands = db.add_subparsers(title="db commands")
+    upgrade = db_commands.add_parser("upgrade", help="apply the migrations")
+    upgrade.set_defaults(run=_db_upgrade)
+
+    export = commands.add_parser("export", help="export an experiment's responses")
+    export.add_argument("slug")
+    export.add_argument("--format", choices=["csv", "json"], default="csv")
+    export.add_argument("-o", "--output", type=Path)
+    export.set_defaults(run=_export)
+
+    validate = commands.add_parser("validate", help="check design files")
+    validate.add_argument("files", nargs="+", type=Path)
+    validate.add_argument("--no-files", action="store_true", help="do not check the clip files")
+    validate.set_defaults(run=_validate)
+
+    plan = commands.add_parser("schedule", help="print the trials a design gives participants")
+    plan.add_argument("file", type=Path)
+    plan.add_argument("--participants", type=int, default=1)
+    plan.add_argument("--seed", type=int, default=1)
+    plan.add_argument("--format", choices=["json", "text"], default="json")
+    plan.set_defaults(run=_schedule)
+
+    schema = commands.add_parser("schema", help="print the JSON Schema of the design YAML")
+    schema.set_defaults(run=_schema)
+
+    stimuli = commands.add_parser("stimuli", help="build clips")
+    stimuli_commands = stimuli.add_subparsers(title="stimuli commands")
+    build = stimuli_commands.add_parser("build", help="render the clips a design names")
+    build.add_argument("files", nargs="+", type=Path)
+    build.add_argument("--quiet", action="store_true")
+    build.set_defaults(run=_stimuli_build)
+    return parser
+
+
+def _serve(args: argparse.Namespace) -> int:
+    import os
+
+    import uvicorn
+
+    if args.experiments is not None:
+        os.environ["PERCEPTLAB_EXPERIMENTS_DIR"] = str(args.experiments)
+        get_settings.cache_clear()
+    from server.app import create_app
+
+    app = create_app()  # fails early, with a clear message, on an out-of-date database
+    for problem in app.state.registry.problems:
+        print(f"not served: {problem}", file=sys.stderr)
+    for slug in app.state.registry.slugs():
+        print(f"Participant URL: http://{args.host}:{args.port}/e/{slug}", flush=True)
+    if args.workers > 1:
+        uvicorn.run("server.asgi:app", host=args.host, port=args.port, workers=args.workers)
+    else:
+        uvicorn.run(app, host=args.host, port=args.port, log_level="warning")
+    return 0
+
+
+def _db_upgrade(_args: argparse.Namespace) -> int:
+    from server.migrate import upgrade
+
+    url = get_settings().database_url
+    upgrade(url)
+    print(f"database at the newest migration: {url}")
+    return 0
+
+
+def _export(args: argparse.Namespace) -> int:
+    from server.db import make_engine, make_sessionmaker
+    from server.export import export_rows, to_csv, to_json
+
+    with make_sessionmaker(make_engine(get_settings().database_url))() as session:
+        columns, rows = export_rows(session, args.slug)
+    text = to_csv(columns, rows) if args.format == "csv" else to_json(columns, rows)
+    _write(text, args.output)
+    return 0
+
+
+def _validate(args: argparse.Namespace) -> int:
+    failed = 0
+    for file in args.files:
+        try:
+            loaded = load_design(file, check_files=not args.no_files)
+        except DesignError as error:
+            print(error, file=sys.stderr)
+            failed += 1
+            continue
+        design = loaded.design
+        print(f"{file}: ok ({design.slug}: {len(design.stimuli)} stimuli)")
+    return 1 if failed else 0
+
+
+def _schedule(args: argparse.Namespace) -> int:
+    from server.schedule import between_cells, schedule
+
+    if args.participants < 1:
+        raise ValueError("--participants must be at least 1")
+    design = load_design(args.file, check_files=False).design
+    cells = between_cells(design)
+    participants = []
+    for number in range(1, args.participants + 1):
+        between = cells[(number - 1) % len(cells)]  # balanced, as the server assigns them
+        trials = schedule(design, args.seed + number - 1, between)
+        participants.append(
+            {"participant": number, "between": between, "trials": [t.to_dict() for t in trials]}
+        )
+    if args.format == "json":
+        print(json.dumps({"participants": participants}, indent=1))
+        return 0
+    for participant in participants:
+        print(f"participant {participant['participant']} {participant['between']}")
+        for trial in participant["trials"]:
+            flag = " practice" if trial["practice"] else ""
+            print(f"  {trial['index']:4d} block {trial['block']:2d} {trial['stimulus']}{flag}")
+    return 0
+
+
+def _schema(_args: argparse.Namespace) -> int:
+    from server.design import json_schema
+
+    print(json.dumps(json_schema(), indent=1))
+    return 0
+
+
+def _stimuli_build(args: argparse.Namespace) -> int:
+    from stimuli.build import ClipSpec, build_clips
+
+    for file in args.files:
+        loaded = load_design(file, check_files=False)
+        design = loaded.design
+        specs = [
+            ClipSpec(stimulus=s.id, file=s.file, levels=dict(s.levels), make=dict(s.make))
+            for s in [*design.stimuli, *design.practice.stimuli]
+        ]
+        manifest = build_clips(
+            specs,
+            loaded.clip_dir,
+            fps=design.clips.fps,
+            width=design.clips.width,
+            height=design.clips.height,
+            progress=not args.quiet,
+        )
+        print(f"{file}: {len(specs)} clips, manifest {manifest}")
+    return 0
+
+
+def _write(text: str, output: Path | None) -> None:
+    if output is None:
+        sys.stdout.write(text)
+    else:
+        output.write_text(text, encoding="utf-8")
+        print(f"wrote {output}", file=sys.stderr)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

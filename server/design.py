@@ -1,0 +1,205 @@
+"""The experiment design: what an experimenter writes in `experiments/NAME.yaml`.
+
+These pydantic models are the single source of truth for the YAML format: `perceptlab schema`
+prints their JSON Schema, `perceptlab validate` checks a file against them (see `design_file.py`
+for loading with line and column numbers), and the scheduler and the participant pages read them.
+Every model forbids unknown keys so that a typo is an error, not a silently ignored setting.
+"""
+
+from __future__ import annotations
+
+import re
+from typing import Annotated, Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+
+SLUG_PATTERN = r"^[a-z0-9][a-z0-9-]{0,62}$"
+Name = Annotated[str, Field(min_length=1, max_length=64, pattern=r"^[A-Za-z0-9_.-]+$")]
+Level = Annotated[str, Field(min_length=1, max_length=64)]
+MakeValue = str | int | float
+
+
+class Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class Factor(Strict):
+    """An independent variable: its levels, and whether it varies within or between participants."""
+
+    name: Name
+    levels: list[Level] = Field(min_length=2)
+    type: Literal["within", "between"] = "within"
+
+    @field_validator("levels")
+    @classmethod
+    def _unique_levels(cls, levels: list[str]) -> list[str]:
+        duplicates = sorted({level for level in levels if levels.count(level) > 1})
+        if duplicates:
+            raise ValueError(f"levels must be unique; repeated: {', '.join(duplicates)}")
+        return levels
+
+
+class Stimulus(Strict):
+    """One clip with its factor levels. `make` holds the clip generator's parameters."""
+
+    id: Name
+    file: Annotated[str, Field(min_length=1, max_length=255)]
+    levels: dict[str, Level] = Field(default_factory=dict)
+    make: dict[str, MakeValue] = Field(default_factory=dict)
+
+
+class LikertScale(Strict):
+    """A k-point rating answered with the digit keys 1..k or a click."""
+
+    type: Literal["likert"]
+    points: int = Field(7, ge=2, le=9)
+    anchors: dict[int, str] = Field(default_factory=dict)
+    question: str = "How natural did the motion look?"
+
+    @model_validator(mode="after")
+    def _anchors_on_scale(self) -> LikertScale:
+        off = [point for point in self.anchors if not 1 <= point <= self.points]
+        if off:
+            raise ValueError(f"anchor {off[0]} is not a point of a {self.points}-point scale")
+        return self
+
+    def accepts(self, value: float) -> bool:
+        return float(value).is_integer() and 1 <= value <= self.points
+
+
+class SliderScale(Strict):
+    """A continuous rating moved with the mouse or the arrow keys and confirmed with Enter."""
+
+    type: Literal["slider"]
+    min: int = 0
+    max: int = 100
+    step: int = Field(1, ge=1)
+    labels: tuple[str, str] = ("not genuine", "genuine")
+    question: str = "How genuine did the smile look?"
+    require_movement: bool = True
+
+    @model_validator(mode="after")
+    def _range(self) -> SliderScale:
+        if self.max <= self.min:
+            raise ValueError(f"max ({self.max}) must be greater than min ({self.min})")
+        return self
+
+    def accepts(self, value: float) -> bool:
+        return self.min <= value <= self.max
+
+
+Scale = Annotated[LikertScale | SliderScale, Field(discriminator="type")]
+
+
+class Playback(Strict):
+    """How clips play: started by the participant, rated only once they have ended."""
+
+    self_initiated: bool = True
+    start_key: Literal["Space", "Enter"] = "Space"
+    replays: bool = False
+    max_plays: int = Field(3, ge=1, le=20)
+
+
+class Blocks(Strict):
+    """How trials are grouped into blocks and how the blocks are ordered.
+
+    `by` makes one block per level of a factor; `lists` names blocks explicitly; neither puts all
+    stimuli in one block. The block sequence is repeated `repetitions` times.
+    """
+
+    by: Name | None = None
+    lists: dict[Name, list[Name]] | None = None
+    order: Literal["random", "fixed", "alternate"] = "random"
+    repetitions: int = Field(1, ge=1, le=100)
+    shuffle: bool = True
+
+    @model_validator(mode="after")
+    def _one_grouping(self) -> Blocks:
+        if self.by is not None and self.lists is not None:
+            raise ValueError("give either 'by' or 'lists', not both")
+        return self
+
+
+class Practice(Strict):
+    """Practice trials shown first; stored like any trial and flagged `practice`."""
+
+    stimuli: list[Stimulus] = Field(default_factory=list)
+    shuffle: bool = False
+
+
+class Clips(Strict):
+    """Where the clips are (relative to the YAML file) and how they are rendered."""
+
+    dir: str | None = None
+    fps: int = Field(30, ge=1, le=1000)
+    width: int = Field(320, ge=16, le=4096)
+    height: int = Field(240, ge=16, le=4096)
+
+
+class Analysis(Strict):
+    """The analysis the experimenter declares in advance (run by `perceptlab analyze SLUG`)."""
+
+    dv: Literal["response", "rt_ms"] = "response"
+    within: list[Name] = Field(default_factory=list)
+    between: list[Name] = Field(default_factory=list)
+    posthoc: list[str] = Field(default_factory=list)
+    adjust: Literal["bonferroni", "holm", "tukey"] = "bonferroni"
+
+
+class Design(Strict):
+    """An experiment design, as read from one YAML file."""
+
+    slug: Annotated[str, Field(pattern=SLUG_PATTERN)]
+    title: Annotated[str, Field(min_length=1, max_length=200)]
+    description: str = ""
+    consent: str = Field("", description="Markdown; HTML in it is shown as text.")
+    instructions: str = Field("", description="Markdown; HTML in it is shown as text.")
+    end_message: str = "Thank you for taking part."
+    completion_code: Annotated[str, Field(pattern=r"^[A-Za-z0-9_-]{1,64}$")] | None = None
+    target_participants: int = Field(1, ge=1, le=100_000)
+    scale: Scale
+    playback: Playback = Playback()
+    factors: list[Factor] = Field(default_factory=list)
+    stimuli: list[Stimulus] = Field(default_factory=list)
+    stimuli_file: str | None = Field(
+        None, description="CSV with columns id, file, one per factor, and make.<key> columns."
+    )
+    blocks: Blocks = Blocks()
+    practice: Practice = Practice()
+    clips: Clips = Clips()
+    analysis: Analysis | None = None
+
+    @model_validator(mode="after")
+    def _stimuli_source(self) -> Design:
+        if self.stimuli and self.stimuli_file:
+            raise ValueError("give either 'stimuli' or 'stimuli_file', not both")
+        if not self.stimuli and not self.stimuli_file:
+            raise ValueError("the design needs 'stimuli' (a list) or 'stimuli_file' (a CSV)")
+        return self
+
+    @property
+    def within(self) -> list[Factor]:
+        return [factor for factor in self.factors if factor.type == "within"]
+
+    @property
+    def between(self) -> list[Factor]:
+        return [factor for factor in self.factors if factor.type == "between"]
+
+    def factor(self, name: str) -> Factor | None:
+        return next((factor for factor in self.factors if factor.name == name), None)
+
+    def stimulus(self, stimulus_id: str) -> Stimulus | None:
+        everything = [*self.stimuli, *self.practice.stimuli]
+        return next((stimulus for stimulus in everything if stimulus.id == stimulus_id), None)
+
+
+def json_schema() -> dict[str, Any]:
+    """The JSON Schema of the YAML format, for editors that complete and check YAML."""
+    schema = Design.model_json_schema()
+    schema["$schema"] = "https://json-schema.org/draft/2020-12/schema"
+    schema["title"] = "perceptlab experiment design"
+    return schema
+
+
+def is_slug(text: str) -> bool:
+    return re.fullmatch(SLUG_PATTERN, text) is not None

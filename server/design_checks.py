@@ -1,0 +1,148 @@
+"""Consistency checks of a design that a schema alone cannot express.
+
+Each check returns `(loc, message)` pairs; `loc` is the path of the offending value in the YAML
+(or the stimulus CSV), which `design_file` turns into a line and column.
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections import Counter
+from pathlib import Path
+
+from server.design import Design, Stimulus
+
+Found = list[tuple[tuple, str]]
+
+
+def check_design(design: Design, clip_dir: Path | None) -> Found:
+    """Every problem of `design`; clip files are looked for in `clip_dir` unless it is None."""
+    found = _check_factors(design) + _check_ids(design)
+    found += _check_levels(design.stimuli, design, "stimuli", required=True)
+    found += _check_levels(design.practice.stimuli, design, ("practice", "stimuli"), required=False)
+    found += _check_blocks(design) + _check_between_cells(design) + _check_analysis(design)
+    if clip_dir is not None:
+        found += _check_files(design, clip_dir)
+    return found
+
+
+def _check_factors(design: Design) -> Found:
+    counts = Counter(factor.name for factor in design.factors)
+    return [
+        (("factors", index, "name"), f"factor '{factor.name}' is declared twice")
+        for index, factor in enumerate(design.factors)
+        if counts[factor.name] > 1 and design.factors.index(factor) != index
+    ]
+
+
+def _check_ids(design: Design) -> Found:
+    found: Found = []
+    seen: set[str] = set()
+    sources = [("stimuli",), ("practice", "stimuli")]
+    for source, stimuli in zip(sources, (design.stimuli, design.practice.stimuli), strict=True):
+        for index, stimulus in enumerate(stimuli):
+            if stimulus.id in seen:
+                found.append(((*source, index, "id"), f"stimulus id '{stimulus.id}' is used twice"))
+            seen.add(stimulus.id)
+    return found
+
+
+def _check_levels(stimuli: list[Stimulus], design: Design, source, *, required: bool) -> Found:
+    source = source if isinstance(source, tuple) else (source,)
+    factors = {factor.name: factor for factor in design.factors}
+    found: Found = []
+    for index, stimulus in enumerate(stimuli):
+        loc = (*source, index, "levels")
+        for name, level in stimulus.levels.items():
+            if name not in factors:
+                found.append(((*loc, name), f"stimulus '{stimulus.id}': no factor named '{name}'"))
+            elif level not in factors[name].levels:
+                declared = ", ".join(factors[name].levels)
+                message = (
+                    f"stimulus '{stimulus.id}': level '{level}' of factor '{name}' "
+                    f"is not declared ({declared})"
+                )
+                found.append(((*loc, name), message))
+        missing = [name for name in factors if name not in stimulus.levels]
+        if required and missing:
+            message = f"stimulus '{stimulus.id}' has no level for factor(s): {', '.join(missing)}"
+            found.append((loc, message))
+    return found
+
+
+def _check_blocks(design: Design) -> Found:
+    blocks = design.blocks
+    found: Found = []
+    if blocks.by is not None:
+        factor = design.factor(blocks.by)
+        if factor is None:
+            found.append((("blocks", "by"), f"blocks.by: no factor named '{blocks.by}'"))
+        elif factor.type == "between":
+            found.append((("blocks", "by"), f"blocks.by: '{blocks.by}' is a between factor"))
+    if blocks.lists is not None:
+        ids = {stimulus.id for stimulus in design.stimuli}
+        listed: set[str] = set()
+        for name, members in blocks.lists.items():
+            for index, member in enumerate(members):
+                if member not in ids:
+                    loc = ("blocks", "lists", name, index)
+                    found.append((loc, f"blocks.lists.{name}: no stimulus with id '{member}'"))
+            listed.update(members)
+        unlisted = sorted(ids - listed)
+        if unlisted:
+            message = f"blocks.lists: stimuli in no block: {', '.join(unlisted[:5])}"
+            found.append((("blocks", "lists"), message + (" ..." if len(unlisted) > 5 else "")))
+    return found
+
+
+def _check_between_cells(design: Design) -> Found:
+    """Every combination of between levels must leave a participant something to rate."""
+    between = design.between
+    if not between:
+        return []
+    found: Found = []
+    for combination in itertools.product(*(factor.levels for factor in between)):
+        wanted = dict(zip((factor.name for factor in between), combination, strict=True))
+        if not any(_matches(stimulus, wanted) for stimulus in design.stimuli):
+            cell = ", ".join(f"{name}={level}" for name, level in wanted.items())
+            found.append((("factors",), f"no stimulus for between-participant cell {cell}"))
+    return found
+
+
+def _matches(stimulus: Stimulus, between: dict[str, str]) -> bool:
+    return all(stimulus.levels.get(name) == level for name, level in between.items())
+
+
+def _check_analysis(design: Design) -> Found:
+    if design.analysis is None:
+        return []
+    found: Found = []
+    for role in ("within", "between"):
+        declared = {factor.name for factor in getattr(design, role)}
+        for index, name in enumerate(getattr(design.analysis, role)):
+            if name not in declared:
+                message = f"analysis.{role}: '{name}' is not a {role} factor of this design"
+                found.append((("analysis", role, index), message))
+    names = {factor.name for factor in design.factors}
+    for index, effect in enumerate(design.analysis.posthoc):
+        unknown = [part for part in effect.split(":") if part not in names]
+        if unknown:
+            message = f"analysis.posthoc: '{effect}' names no factor '{unknown[0]}'"
+            found.append((("analysis", "posthoc", index), message))
+    return found
+
+
+def _check_files(design: Design, clip_dir: Path) -> Found:
+    found: Found = []
+    root = clip_dir.resolve()
+    sources = [("stimuli",), ("practice", "stimuli")]
+    for source, stimuli in zip(sources, (design.stimuli, design.practice.stimuli), strict=True):
+        for index, stimulus in enumerate(stimuli):
+            path = (root / stimulus.file).resolve()
+            if not path.is_relative_to(root):
+                message = f"stimulus '{stimulus.id}': clip '{stimulus.file}' is outside {root}"
+                found.append(((*source, index, "file"), message))
+            elif not path.is_file():
+                message = f"stimulus '{stimulus.id}': clip file not found: {path}"
+                found.append(((*source, index, "file"), message))
+    return found

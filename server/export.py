@@ -1,0 +1,126 @@
+"""Tidy long-format export: one row per response.
+
+Columns, in this order:
+    experiment   the design's slug
+    version      the design version the participant ran (1, 2, ...)
+    participant  the participant's number (unique across all experiments)
+    client_id    the id the browser or panel gave (e.g. a panel's participant id)
+    trial        the trial's index in the participant's schedule (0-based, practice first)
+    block        the block number (0 = practice, then 1, 2, ... in presentation order)
+    practice     true for practice trials
+    stimulus     the stimulus id
+    <factor>     one column per factor, holding the trial's level
+    response     the rating (Likert point or slider value)
+    rt_ms        milliseconds from the moment rating became possible to the answer
+    plays        how often the clip was played before the answer
+    shown_at, rating_enabled_at, responded_at   the browser's clock, UTC ISO-8601
+    received_at  the server's clock when the response was stored, UTC ISO-8601
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+from datetime import UTC, datetime
+
+from sqlalchemy import select
+from sqlalchemy.orm import Session
+
+from server.design import Design
+from server.models import Experiment, ExperimentVersion, Participant, Response, Trial
+
+LEADING = [
+    "experiment",
+    "version",
+    "participant",
+    "client_id",
+    "trial",
+    "block",
+    "practice",
+    "stimulus",
+]
+TRAILING = [
+    "response",
+    "rt_ms",
+    "plays",
+    "shown_at",
+    "rating_enabled_at",
+    "responded_at",
+    "received_at",
+]
+
+
+def export_rows(session: Session, slug: str) -> tuple[list[str], list[dict]]:
+    """The columns and rows of an experiment's responses, ordered by participant and trial."""
+    experiment = session.scalar(select(Experiment).where(Experiment.slug == slug))
+    if experiment is None:
+        raise ValueError(f"slug: no experiment '{slug}' in the database")
+    factors = _factor_names(session, experiment.id)
+    query = (
+        select(Response, Trial, Participant, ExperimentVersion)
+        .join(Trial, Response.trial_id == Trial.id)
+        .join(Participant, Trial.participant_id == Participant.id)
+        .join(ExperimentVersion, Participant.version_id == ExperimentVersion.id)
+        .where(ExperimentVersion.experiment_id == experiment.id)
+        .order_by(Participant.id, Trial.index)
+    )
+    rows = []
+    for response, trial, participant, version in session.execute(query):
+        row = {
+            "experiment": slug,
+            "version": version.number,
+            "participant": participant.id,
+            "client_id": participant.client_id,
+            "trial": trial.index,
+            "block": trial.block,
+            "practice": trial.practice,
+            "stimulus": trial.stimulus,
+        }
+        row.update({name: trial.levels.get(name) for name in factors})
+        row.update(
+            response=response.value,
+            rt_ms=response.rt_ms,
+            plays=response.plays,
+            shown_at=_iso(response.shown_at),
+            rating_enabled_at=_iso(response.rating_enabled_at),
+            responded_at=_iso(response.responded_at),
+            received_at=_iso(response.received_at),
+        )
+        rows.append(row)
+    return [*LEADING, *factors, *TRAILING], rows
+
+
+def _factor_names(session: Session, experiment_id: int) -> list[str]:
+    names: list[str] = []
+    designs = session.scalars(
+        select(ExperimentVersion.design)
+        .where(ExperimentVersion.experiment_id == experiment_id)
+        .order_by(ExperimentVersion.number.desc())
+    )
+    for design in designs:
+        for factor in Design.model_validate(design).factors:
+            if factor.name not in names and factor.name not in LEADING + TRAILING:
+                names.append(factor.name)
+    return names
+
+
+def _iso(moment: datetime | None) -> str | None:
+    if moment is None:
+        return None
+    if moment.tzinfo is None:  # SQLite returns naive datetimes; they were stored as UTC
+        moment = moment.replace(tzinfo=UTC)
+    return moment.astimezone(UTC).isoformat(timespec="milliseconds").replace("+00:00", "Z")
+
+
+def to_csv(columns: list[str], rows: list[dict]) -> str:
+    buffer = io.StringIO()
+    writer = csv.DictWriter(buffer, fieldnames=columns, lineterminator="\n")
+    writer.writeheader()
+    for row in rows:
+        writer.writerow({k: str(v).lower() if isinstance(v, bool) else v for k, v in row.items()})
+    return buffer.getvalue()
+
+
+def to_json(columns: list[str], rows: list[dict]) -> str:
+    return json.dumps({"columns": columns, "rows": rows}, indent=1)

@@ -1,0 +1,111 @@
+"""The designs being served: loaded from the experiments folder and recorded as versions.
+
+Each distinct design text becomes a new `ExperimentVersion`; new participants get the newest one
+and a participant stays on the version they started, whose design is kept in the database.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+from pathlib import Path
+
+from sqlalchemy import func, select
+from sqlalchemy.exc import IntegrityError
+from sqlalchemy.orm import Session, sessionmaker
+
+from server.design import Design
+from server.design_file import DesignError, LoadedDesign, load_design
+from server.models import Experiment, ExperimentVersion
+
+log = logging.getLogger("perceptlab")
+
+
+@dataclass(frozen=True)
+class Served:
+    loaded: LoadedDesign
+    version_id: int
+    version_number: int
+
+    @property
+    def design(self) -> Design:
+        return self.loaded.design
+
+
+class Registry:
+    def __init__(self, sessions: sessionmaker[Session]) -> None:
+        self._sessions = sessions
+        self._served: dict[str, Served] = {}
+        self._designs: dict[int, Design] = {}
+        self.problems: list[str] = []
+
+    def load_folder(self, folder: Path) -> None:
+        """Serve every valid design in `folder`; remember the problems of the others."""
+        for path in sorted(folder.glob("*.yaml")):
+            try:
+                self.add(load_design(path))
+            except DesignError as error:
+                self.problems += [str(problem) for problem in error.problems]
+        for problem in self.problems:
+            log.error("design not served: %s", problem)
+
+    def add(self, loaded: LoadedDesign) -> Served:
+        version_id, number = self._record(loaded)
+        served = Served(loaded, version_id, number)
+        self._served[loaded.design.slug] = served
+        self._designs[version_id] = loaded.design
+        return served
+
+    def get(self, slug: str) -> Served | None:
+        return self._served.get(slug)
+
+    def slugs(self) -> list[str]:
+        return sorted(self._served)
+
+    def design_of(self, version_id: int, session: Session) -> Design:
+        """The design of any stored version (an old one is read back from the database)."""
+        if version_id not in self._designs:
+            version = session.get(ExperimentVersion, version_id)
+            self._designs[version_id] = Design.model_validate(version.design)
+        return self._designs[version_id]
+
+    def _record(self, loaded: LoadedDesign) -> tuple[int, int]:
+        for _attempt in range(3):  # another worker may record the same version at the same time
+            try:
+                with self._sessions() as session, session.begin():
+                    return _find_or_create_version(session, loaded)
+            except IntegrityError:
+                continue
+        raise RuntimeError(f"could not record a version of {loaded.design.slug}")
+
+
+def _find_or_create_version(session: Session, loaded: LoadedDesign) -> tuple[int, int]:
+    slug = loaded.design.slug
+    experiment = session.scalar(select(Experiment).where(Experiment.slug == slug))
+    if experiment is None:
+        experiment = Experiment(slug=slug)
+        session.add(experiment)
+        session.flush()
+    version = session.scalar(
+        select(ExperimentVersion).where(
+            ExperimentVersion.experiment_id == experiment.id,
+            ExperimentVersion.sha256 == loaded.sha256,
+        )
+    )
+    if version is None:
+        latest = session.scalar(
+            select(func.max(ExperimentVersion.number)).where(
+                ExperimentVersion.experiment_id == experiment.id
+            )
+        )
+        version = ExperimentVersion(
+            experiment_id=experiment.id,
+            number=(latest or 0) + 1,
+            sha256=loaded.sha256,
+            title=loaded.design.title,
+            text=loaded.text,
+            design=loaded.design.model_dump(mode="json"),
+        )
+        session.add(version)
+        session.flush()
+    return version.id, version.number

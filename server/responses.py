@@ -1,0 +1,126 @@
+"""Saving a rating: checked against the participant's design, stored once, acknowledged on commit.
+
+A response is unique per trial. Sending the same response again (same idempotency key) returns
+the stored one instead of a second row, so a client may retry until it sees an acknowledgement.
+"""
+
+from __future__ import annotations
+
+from sqlalchemy import select
+from sqlalchemy.exc import IntegrityError
+from sqlalchemy.orm import Session
+
+from server.design import Design
+from server.errors import ApiError, conflict, not_found
+from server.models import Event, Participant, Response, Trial, utcnow
+from server.participants import answered_indices, trial_count
+from server.schemas import CompletionPublic, EventCreate, ResponseCreate, ResponsePublic
+
+
+def save_response(
+    session: Session, participant: Participant, design: Design, sent: ResponseCreate
+) -> ResponsePublic:
+    """Store `sent` and commit; return what is stored (also for a repeated submit)."""
+    trial = session.scalar(
+        select(Trial).where(Trial.participant_id == participant.id, Trial.index == sent.trial_index)
+    )
+    if trial is None:
+        raise not_found("trial_index", f"this participant has no trial {sent.trial_index}")
+    stored = session.scalar(select(Response).where(Response.trial_id == trial.id))
+    if stored is not None:
+        return _repeat(session, participant, stored, sent)
+    _check(session, participant, design, sent)
+    response = Response(
+        trial_id=trial.id,
+        participant_id=participant.id,
+        idempotency_key=sent.idempotency_key,
+        value=sent.value,
+        rt_ms=sent.rt_ms,
+        plays=sent.plays,
+        shown_at=sent.shown_at,
+        rating_enabled_at=sent.rating_enabled_at,
+        responded_at=sent.responded_at,
+    )
+    session.add(response)
+    try:
+        session.commit()
+    except IntegrityError:  # a concurrent retry of the same trial won: answer with its row
+        session.rollback()
+        stored = session.scalar(select(Response).where(Response.trial_id == trial.id))
+        return _repeat(session, participant, stored, sent)
+    return _public(session, participant, trial.index, response, duplicate=False)
+
+
+def _check(
+    session: Session, participant: Participant, design: Design, sent: ResponseCreate
+) -> None:
+    if participant.completed_at is not None:
+        raise conflict("trial_index", "this session is already completed")
+    if not design.scale.accepts(sent.value):
+        raise ApiError(422, "value", _scale_text(design))
+    if not design.playback.replays and sent.plays > 1:
+        raise ApiError(422, "plays", "this design allows no replays: plays must be 1")
+    if sent.plays > design.playback.max_plays:
+        raise ApiError(422, "plays", f"plays must be at most {design.playback.max_plays}")
+    due = _next_due(session, participant)
+    if sent.trial_index != due:
+        raise conflict("trial_index", f"trial {sent.trial_index} is not due; trial {due} is")
+
+
+def _scale_text(design: Design) -> str:
+    scale = design.scale
+    if scale.type == "likert":
+        return f"value must be an integer from 1 to {scale.points}"
+    return f"value must be between {scale.min} and {scale.max}"
+
+
+def _next_due(session: Session, participant: Participant) -> int | None:
+    answered = answered_indices(session, participant)
+    # Trials are numbered 0..n-1 and answered in order, so the count is the next index.
+    return len(answered) if len(answered) < trial_count(session, participant) else None
+
+
+def _repeat(
+    session: Session, participant: Participant, stored: Response, sent: ResponseCreate
+) -> ResponsePublic:
+    if stored.idempotency_key != sent.idempotency_key:
+        raise conflict("trial_index", f"trial {sent.trial_index} is already answered")
+    return _public(session, participant, sent.trial_index, stored, duplicate=True)
+
+
+def _public(
+    session: Session, participant: Participant, index: int, response: Response, duplicate: bool
+) -> ResponsePublic:
+    return ResponsePublic(
+        trial_index=index,
+        value=response.value,
+        received_at=response.received_at,
+        duplicate=duplicate,
+        next_index=_next_due(session, participant),
+    )
+
+
+def complete(session: Session, participant: Participant) -> CompletionPublic:
+    """Mark the session completed once every trial is answered; repeating it changes nothing."""
+    if participant.completed_at is None:
+        missing = trial_count(session, participant) - len(answered_indices(session, participant))
+        if missing:
+            raise conflict("token", f"{missing} trial(s) are not answered yet")
+        participant.completed_at = utcnow()
+        session.commit()
+    return CompletionPublic(
+        completion_code=participant.completion_code, completed_at=participant.completed_at
+    )
+
+
+def add_event(session: Session, participant: Participant, sent: EventCreate) -> None:
+    session.add(
+        Event(
+            participant_id=participant.id,
+            trial_index=sent.trial_index,
+            kind=sent.kind,
+            detail=sent.detail,
+            client_time=sent.client_time,
+        )
+    )
+    session.commit()

@@ -1,0 +1,69 @@
+"""The participant API used by the browser (and by simulated participants)."""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+from fastapi import APIRouter, Header
+
+from server.deps import (
+    ParticipantDep,
+    ParticipantDesignDep,
+    RegistryDep,
+    ServedDep,
+    SessionDep,
+)
+from server.participants import public_state, start_or_resume
+from server.responses import add_event, complete, save_response
+from server.schemas import (
+    CompletionPublic,
+    EventCreate,
+    ParticipantCreate,
+    ParticipantPublic,
+    ResponseCreate,
+    ResponsePublic,
+)
+
+router = APIRouter(prefix="/api")
+
+
+@router.post("/e/{slug}/participants", response_model=ParticipantPublic)
+def start(
+    body: ParticipantCreate,
+    served: ServedDep,
+    session: SessionDep,
+    registry: RegistryDep,
+    user_agent: Annotated[str, Header()] = "",
+) -> ParticipantPublic:
+    """Start a session, or resume the one this client already has in this experiment."""
+    participant = start_or_resume(session, served, body.client_id, user_agent)
+    session.commit()
+    return public_state(session, participant, registry.design_of(participant.version_id, session))
+
+
+@router.get("/participants/{token}", response_model=ParticipantPublic)
+def state(
+    participant: ParticipantDep, design: ParticipantDesignDep, session: SessionDep
+) -> ParticipantPublic:
+    return public_state(session, participant, design)
+
+
+@router.post("/participants/{token}/responses", response_model=ResponsePublic)
+def respond(
+    body: ResponseCreate,
+    participant: ParticipantDep,
+    design: ParticipantDesignDep,
+    session: SessionDep,
+) -> ResponsePublic:
+    """Store one rating; acknowledged only once committed. Repeating it returns the stored one."""
+    return save_response(session, participant, design, body)
+
+
+@router.post("/participants/{token}/events", status_code=204)
+def event(body: EventCreate, participant: ParticipantDep, session: SessionDep) -> None:
+    add_event(session, participant, body)
+
+
+@router.post("/participants/{token}/complete", response_model=CompletionPublic)
+def finish(participant: ParticipantDep, session: SessionDep) -> CompletionPublic:
+    return complete(session, participant)

@@ -1,0 +1,56 @@
+"""HTML pages for participants, and the clips they play."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+from fastapi import APIRouter, Request
+from fastapi import Path as PathParam
+from fastapi.responses import FileResponse, HTMLResponse
+from fastapi.templating import Jinja2Templates
+
+from server.deps import RegistryDep, ServedDep
+from server.errors import not_found
+from server.markdown import render_markdown
+
+WEB = Path(__file__).resolve().parent.parent.parent / "web"
+templates = Jinja2Templates(directory=WEB / "templates")
+router = APIRouter()
+
+
+@router.get("/", response_class=HTMLResponse, include_in_schema=False)
+def index(request: Request, registry: RegistryDep) -> HTMLResponse:
+    experiments = [registry.get(slug).design for slug in registry.slugs()]
+    return templates.TemplateResponse(request, "index.html", {"experiments": experiments})
+
+
+@router.get("/e/{slug}", response_class=HTMLResponse, include_in_schema=False)
+def experiment(request: Request, served: ServedDep) -> HTMLResponse:
+    design = served.design
+    config = {
+        "slug": design.slug,
+        "title": design.title,
+        "scale": design.scale.model_dump(mode="json"),
+        "playback": design.playback.model_dump(mode="json"),
+        "has_practice": bool(design.practice.stimuli),
+        "has_consent": bool(design.consent.strip()),
+    }
+    context = {
+        "design": design,
+        "config": config,
+        "consent": render_markdown(design.consent),
+        "instructions": render_markdown(design.instructions),
+        "end_message": render_markdown(design.end_message),
+    }
+    return templates.TemplateResponse(request, "experiment.html", context)
+
+
+@router.get("/e/{slug}/clips/{file:path}", include_in_schema=False)
+def clip(served: ServedDep, file: Annotated[str, PathParam(max_length=255)]) -> FileResponse:
+    """A clip from the design's clip folder, never from outside it; range requests work."""
+    root = served.loaded.clip_dir
+    path = (root / file).resolve()
+    if not path.is_relative_to(root) or not path.is_file():
+        raise not_found("file", f"no clip '{file}' in this experiment")
+    return FileResponse(path, headers={"Cache-Control": "public, max-age=86400"})

@@ -1,0 +1,76 @@
+"""What the HTTP API accepts and returns, apart from the tables in `models.py`."""
+
+from __future__ import annotations
+
+from datetime import datetime
+from typing import Any
+
+from pydantic import BaseModel, ConfigDict, Field, field_validator
+
+MAX_RT_MS = 3_600_000  # an hour: anything longer is a broken clock, not a rating
+
+
+class Input(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+
+class ParticipantCreate(Input):
+    client_id: str = Field(min_length=8, max_length=128, pattern=r"^[A-Za-z0-9_.:-]+$")
+
+
+class TrialPublic(BaseModel):
+    """A trial as the participant's page sees it: no factor levels, so no condition is revealed."""
+
+    index: int
+    block: int
+    practice: bool
+    clip_url: str
+
+
+class ParticipantPublic(BaseModel):
+    token: str
+    experiment: str
+    version: int
+    trials: list[TrialPublic]
+    answered: list[int]
+    next_index: int | None
+    completed: bool
+    completion_code: str | None
+
+
+class ResponseCreate(Input):
+    trial_index: int = Field(ge=0, le=100_000)
+    value: float = Field(allow_inf_nan=False)
+    rt_ms: float = Field(ge=0, le=MAX_RT_MS, allow_inf_nan=False)
+    plays: int = Field(ge=1, le=100)
+    idempotency_key: str = Field(min_length=8, max_length=64, pattern=r"^[A-Za-z0-9_-]+$")
+    shown_at: datetime | None = None
+    rating_enabled_at: datetime | None = None
+    responded_at: datetime | None = None
+
+
+class ResponsePublic(BaseModel):
+    trial_index: int
+    value: float
+    received_at: datetime
+    duplicate: bool = False
+    next_index: int | None
+
+
+class EventCreate(Input):
+    kind: str = Field(min_length=1, max_length=64, pattern=r"^[a-z][a-z0-9_-]*$")
+    trial_index: int | None = Field(None, ge=0, le=100_000)
+    detail: dict[str, Any] = Field(default_factory=dict)
+    client_time: datetime | None = None
+
+    @field_validator("detail")
+    @classmethod
+    def _small(cls, detail: dict[str, Any]) -> dict[str, Any]:
+        if len(str(detail)) > 2000:
+            raise ValueError("detail is longer than 2000 characters")
+        return detail
+
+
+class CompletionPublic(BaseModel):
+    completion_code: str
+    completed_at: datetime

@@ -1,0 +1,311 @@
+// A participant's way through: consent → instructions → practice → trials → end.
+// The server holds the schedule; this page only plays it, so a reload resumes where it stopped.
+
+import { ClipLoader } from "./clips.js";
+import { Outbox } from "./outbox.js";
+import { buildLikert, buildSlider } from "./rating.js";
+
+const config = JSON.parse(document.getElementById("config").textContent);
+const $ = (id) => document.getElementById(id);
+const store = {
+  get: (name) => localStorage.getItem(`perceptlab.${config.slug}.${name}`),
+  set: (name, value) => localStorage.setItem(`perceptlab.${config.slug}.${name}`, value),
+  remove: (name) => localStorage.removeItem(`perceptlab.${config.slug}.${name}`),
+};
+const session = { state: null, outbox: null, trial: null, keyHandler: null };
+const clips = new ClipLoader((url, reason, attempt) => {
+  recordEvent("clip_failed", { url, reason, attempt });
+});
+
+function show(screen) {
+  for (const section of document.querySelectorAll("main > section")) {
+    section.hidden = section.id !== `screen-${screen}`;
+  }
+  const primary = document.querySelector(`#screen-${screen} button.primary`);
+  if (primary) primary.focus();
+  document.body.dataset.screen = screen;
+}
+
+function fail(message) {
+  $("error-text").textContent = message;
+  show("error");
+}
+
+function clientId() {
+  let id = localStorage.getItem("perceptlab.client");
+  if (!id) {
+    id = crypto.randomUUID();
+    localStorage.setItem("perceptlab.client", id);
+  }
+  return id;
+}
+
+async function api(path, options = {}) {
+  const reply = await fetch(path, {
+    headers: { "Content-Type": "application/json" },
+    ...options,
+  });
+  const body = reply.status === 204 ? null : await reply.json();
+  if (!reply.ok) {
+    const error = new Error(body?.detail?.[0]?.msg || `HTTP ${reply.status}`);
+    error.status = reply.status;
+    throw error;
+  }
+  return body;
+}
+
+function useState(state) {
+  session.state = state;
+  store.set("token", state.token);
+  session.outbox = new Outbox(`perceptlab.${config.slug}.outbox.${state.token}`, (size) => {
+    document.body.dataset.outbox = String(size);
+  });
+  session.outbox.flush();
+}
+
+function recordEvent(kind, detail = {}) {
+  if (!session.state) return;
+  const body = {
+    kind,
+    detail,
+    trial_index: session.trial?.index ?? null,
+    client_time: new Date().toISOString(),
+  };
+  session.outbox.push("event", `/api/participants/${session.state.token}/events`, body);
+}
+
+// The first trial still to do: what the server has, plus what waits in the outbox.
+function nextIndex() {
+  const pending = session.outbox.lastResponseIndex();
+  const fromServer = session.state.next_index;
+  if (pending === null) return fromServer;
+  const after = pending + 1;
+  return after < session.state.trials.length ? after : null;
+}
+
+async function start() {
+  const token = store.get("token");
+  if (token) {
+    try {
+      useState(await api(`/api/participants/${token}`));
+      return resume();
+    } catch (error) {
+      if (error.status !== 404) return fail(`Could not resume your session: ${error.message}`);
+      store.remove("token");
+    }
+  }
+  show(config.has_consent ? "consent" : "instructions");
+}
+
+function resume() {
+  const index = nextIndex();
+  if (session.state.completed || index === null) return finish();
+  recordEvent("resumed", { at_trial: index });
+  runTrial(index);
+}
+
+async function agree() {
+  $("consent-agree").disabled = true;
+  try {
+    useState(
+      await api(`/api/e/${config.slug}/participants`, {
+        method: "POST",
+        body: JSON.stringify({ client_id: clientId() }),
+      }),
+    );
+  } catch (error) {
+    $("consent-agree").disabled = false;
+    return fail(`Could not start: ${error.message}. Please reload the page.`);
+  }
+  if (session.state.completed || nextIndex() === null) return finish();
+  show("instructions");
+}
+
+function beginTrials() {
+  if (!session.state) return agree().then(() => session.state && beginTrials());
+  runTrial(nextIndex());
+}
+
+function progressText(trial) {
+  const trials = session.state.trials;
+  const practice = trials.filter((t) => t.practice).length;
+  if (trial.practice) return `Practice trial ${trial.index + 1} of ${practice}`;
+  return `Trial ${trial.index - practice + 1} of ${trials.length - practice}`;
+}
+
+async function runTrial(index) {
+  const trials = session.state.trials;
+  const trial = trials[index];
+  session.trial = { ...trial, plays: 0, playing: false, ratable: false, answered: false };
+  document.body.dataset.phase = "loading";
+  show("trial");
+  $("progress").textContent = progressText(trial);
+  $("prompt").textContent = "Loading the clip…";
+  session.widget.setEnabled(false);
+  session.widget.reset();
+  $("rating").classList.add("disabled");
+  clips.prefetch(trials.slice(index + 1, index + 3).map((t) => t.clip_url));
+  const video = $("clip");
+  try {
+    const objectUrl = await clips.load(trial.clip_url);
+    await setSource(video, objectUrl);
+  } catch (error) {
+    $("prompt").textContent = "The clip could not be loaded. Check your connection; retrying…";
+    setTimeout(() => runTrial(index), 3000);
+    return;
+  }
+  session.trial.shownAt = new Date().toISOString();
+  const key = config.playback.start_key === "Space" ? "Space" : "Enter";
+  $("prompt").textContent = config.playback.self_initiated
+    ? `Press ${key} (or click the clip) to play it`
+    : "";
+  document.body.dataset.trial = String(index);
+  document.body.dataset.phase = "ready";
+  if (!config.playback.self_initiated) play();
+}
+
+function setSource(video, objectUrl) {
+  return new Promise((resolve, reject) => {
+    video.onloadeddata = () => resolve();
+    video.onerror = () => reject(new Error("the clip cannot be decoded"));
+    video.src = objectUrl;
+    video.load();
+  });
+}
+
+function canPlay() {
+  const trial = session.trial;
+  if (!trial || trial.playing || trial.answered || document.body.dataset.phase === "loading") {
+    return false;
+  }
+  if (trial.plays === 0) return document.body.dataset.phase === "ready";
+  return config.playback.replays && trial.plays < config.playback.max_plays;
+}
+
+function play() {
+  if (!canPlay()) return;
+  const video = $("clip");
+  session.trial.playing = true;
+  session.trial.plays += 1;
+  document.body.dataset.phase = "playing";
+  $("prompt").textContent = "";
+  video.currentTime = 0;
+  video.play().catch((error) => {
+    session.trial.playing = false;
+    session.trial.plays -= 1;
+    recordEvent("play_failed", { reason: String(error) });
+    $("prompt").textContent = "The clip did not start; press the key again.";
+    document.body.dataset.phase = "ready";
+  });
+}
+
+function clipEnded() {
+  const trial = session.trial;
+  trial.playing = false;
+  document.body.dataset.phase = "rating";
+  if (!trial.ratable) {
+    trial.ratable = true;
+    trial.enabledPerf = performance.now();
+    trial.enabledAt = new Date().toISOString();
+  }
+  session.widget.setEnabled(true);
+  $("rating").classList.remove("disabled");
+  const replay = canPlay() ? " You may replay the clip with the same key." : "";
+  $("prompt").textContent = session.widget.hint + "." + replay;
+}
+
+function answer(value) {
+  const trial = session.trial;
+  if (!trial || !trial.ratable || trial.playing || trial.answered) return;
+  trial.answered = true;
+  const body = {
+    trial_index: trial.index,
+    value,
+    rt_ms: Math.round((performance.now() - trial.enabledPerf) * 10) / 10,
+    plays: trial.plays,
+    idempotency_key: crypto.randomUUID().replaceAll("-", ""),
+    shown_at: trial.shownAt,
+    rating_enabled_at: trial.enabledAt,
+    responded_at: new Date().toISOString(),
+  };
+  session.outbox.push("response", `/api/participants/${session.state.token}/responses`, body);
+  clips.release(trial.clip_url);
+  document.body.dataset.phase = "answered";
+  advance(trial.index + 1);
+}
+
+function advance(index) {
+  const trials = session.state.trials;
+  if (index >= trials.length) return finish();
+  if (trials[index - 1]?.practice && !trials[index].practice) {
+    session.pendingIndex = index;
+    return show("interlude");
+  }
+  runTrial(index);
+}
+
+async function finish() {
+  session.trial = null;
+  show("end");
+  $("sending").hidden = false;
+  $("completion").hidden = true;
+  await session.outbox.flush();
+  for (;;) {
+    try {
+      const done = await api(`/api/participants/${session.state.token}/complete`, {
+        method: "POST",
+      });
+      $("completion-code").textContent = done.completion_code;
+      break;
+    } catch (error) {
+      if (error.status && error.status < 500) return fail(`Could not finish: ${error.message}`);
+      await new Promise((resolve) => setTimeout(resolve, 2000));
+    }
+  }
+  $("sending").hidden = true;
+  $("completion").hidden = false;
+  document.body.dataset.screen = "done";
+}
+
+function onKey(event) {
+  if (event.repeat) return;
+  const screen = document.body.dataset.screen;
+  if (screen === "trial") {
+    const key = config.playback.start_key === "Space" ? " " : "Enter";
+    if (event.key === key && canPlay()) {
+      event.preventDefault();
+      return play();
+    }
+    if (session.trial?.ratable && !session.trial.answered && !session.trial.playing) {
+      if (session.widget.onKey(event)) event.preventDefault();
+    }
+    return;
+  }
+  // Enter (or Space) on a page with a primary button presses it, wherever the focus is.
+  const primary = document.querySelector(`#screen-${screen} button.primary`);
+  const onButton = event.target instanceof HTMLButtonElement;
+  if (primary && !onButton && (event.key === "Enter" || event.key === " ")) {
+    event.preventDefault();
+    primary.click();
+  }
+}
+
+function setUp() {
+  const build = config.scale.type === "likert" ? buildLikert : buildSlider;
+  session.widget = build($("rating-widget"), config.scale, answer);
+  $("question").textContent = config.scale.question;
+  $("consent-agree").addEventListener("click", agree);
+  $("instructions-start").addEventListener("click", beginTrials);
+  $("interlude-continue").addEventListener("click", () => runTrial(session.pendingIndex));
+  $("clip").addEventListener("ended", clipEnded);
+  $("clip").addEventListener("click", play);
+  document.addEventListener("keydown", onKey);
+  document.addEventListener("visibilitychange", () => {
+    recordEvent(document.hidden ? "visibility_hidden" : "visibility_visible");
+  });
+  window.addEventListener("blur", () => recordEvent("focus_lost"));
+  window.addEventListener("online", () => session.outbox?.flush());
+  start();
+}
+
+setUp();
