@@ -1,0 +1,47 @@
+# Thesis Ch3 Experiment 1: 2 space x 2 time x 2 smile type x 2 character x 3 samples, with head motion, 48 trials.
+# All 48 clips in one randomly ordered block, with head motion.
+slug: smile-linearity-head
+title: "Smile genuineness: linearized space and time, with head motion"
+description: "All 48 clips in one randomly ordered block, with head motion."
+target_participants: 57
+consent: "You will watch short clips of a smiling face and rate how genuine each smile looks.\nYour ratings are stored with a random id. Press **Enter** if you agree to take part."
+instructions: |
+  A genuine smile is one that someone shows when she or he is joyful, happy or amused.
+  Press **Space** to play each clip. When it has ended, move the slider with the arrow keys
+  (hold **Shift** for steps of 10) from 0 (not genuine) to 100 (genuine) and press **Enter**.
+scale:
+  type: slider
+  min: 0
+  max: 100
+  labels: [not genuine, genuine]
+  question: How genuine did the smile look?
+  require_movement: true
+playback:
+  self_initiated: true
+  replays: false
+factors:
+  - name: space
+    levels: [nonlinear, linear]
+  - name: time
+    levels: [nonlinear, linear]
+  - name: smile_type
+    levels: [posed, spontaneous]
+  - name: character
+    levels: [KB, SD]
+stimuli_file: smile-linearity-head.csv
+blocks:
+  order: random
+  shuffle: true
+practice:
+  stimuli:
+    - {id: practice-1, file: practice-1.mp4, make: {model: placeholder}}
+    - {id: practice-2, file: practice-2.mp4, make: {model: placeholder}}
+clips:
+  dir: ../stimuli/clips/smile-linearity-head
+  fps: 30
+  width: 320
+  height: 240
+analysis:
+  dv: response
+  within: [space, time, smile_type, character]
+  adjust: tukey

@@ -1,0 +1,48 @@
+# Thesis Ch4 Experiment 2: character (SD, KB, CP) between participants x 2 smile type x 12 samples, 24 trials each.
+# Each participant rates one character's 24 clips in random order.
+slug: smile-model-characters
+title: "Smile genuineness: model smiles on three characters"
+description: "Each participant rates one character's 24 clips in random order."
+target_participants: 178
+consent: "You will watch short clips of a smiling face and rate how genuine each smile looks.\nYour ratings are stored with a random id. Press **Enter** if you agree to take part."
+instructions: |
+  A genuine smile is one that someone shows when she or he is joyful, happy or amused.
+  Press **Space** to play each clip. When it has ended, move the slider with the arrow keys
+  (hold **Shift** for steps of 10) from 0 (not genuine) to 100 (genuine) and press **Enter**.
+scale:
+  type: slider
+  min: 0
+  max: 100
+  labels: [not genuine, genuine]
+  question: How genuine did the smile look?
+  require_movement: true
+playback:
+  self_initiated: true
+  replays: false
+factors:
+  - name: character
+    levels: [SD, KB, CP]
+    type: between
+  - name: smile_type
+    levels: [model, ease]
+  - name: sample
+    levels: ["1", "2", "3", "4", "5", "6", "7", "8", "9", "10", "11", "12"]
+stimuli_file: smile-model-characters.csv
+blocks:
+  order: random
+  shuffle: true
+practice:
+  stimuli:
+    - {id: practice-1, file: practice-1.mp4, make: {model: placeholder}}
+    - {id: practice-2, file: practice-2.mp4, make: {model: placeholder}}
+clips:
+  dir: ../stimuli/clips/smile-model-characters
+  fps: 30
+  width: 320
+  height: 240
+analysis:
+  dv: response
+  within: [smile_type, sample]
+  between: [character]
+  posthoc: [smile_type]
+  adjust: tukey
