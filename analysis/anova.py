@@ -87,13 +87,13 @@ def fit_strata(design: Design) -> list[Stratum]:
     return out
 
 
-def _anova_row(s: Stratum, err_total: float) -> dict:
+def _anova_row(s: Stratum, ges_denominator: float) -> dict:
     q = s.sspe.shape[0]
     ss, sse = float(np.trace(s.ssph)), float(np.trace(s.sspe))
     df1, df2 = s.df_hyp * q, s.df_res * q
     f = (ss / df1) / (sse / df2) if sse > 0 else np.nan
     row = {"effect": s.name, "df1": df1, "df2": df2, "SS": ss, "SSE": sse, "MSE": sse / df2,
-           "F": f, "p": f_sf(f, df1, df2), "ges": ss / (ss + err_total),
+           "F": f, "p": f_sf(f, df1, df2), "ges": ss / (ss + ges_denominator),
            "pes": ss / (ss + sse) if ss + sse > 0 else np.nan}
     if s.within:
         gg, hf = epsilons(s.sspe, s.df_res)
@@ -219,12 +219,10 @@ def _analyse(design: Design, observed: list[str]) -> RMAnova:
     strata = fit_strata(design)
     denom = _ges_denominators(strata, observed)
     effects = [s for s in strata if s.between or s.within]
-    rows = []
-    for s in effects:
-        row = _anova_row(s, 0.0)
-        row["ges"] = row["SS"] / (row["SS"] + denom[s.name])
-        rows.append(row)
-    sph = [{"effect": s.name, **dict(zip(("W", "p"), mauchly(s.sspe, s.df_res, design.y.shape[1]), strict=True))}
+    rows = [_anova_row(s, denom[s.name]) for s in effects]
+    n_cells = design.y.shape[1]
+    sph = [{"effect": s.name, **dict(zip(("W", "p"), mauchly(s.sspe, s.df_res, n_cells),
+                                         strict=True))}
            for s in effects if s.within and s.sspe.shape[0] > 1]
     multi = [r for s in effects if s.within for r in _multivariate_rows(s)]
     return RMAnova(

@@ -184,3 +184,9 @@ analyse("w4b2", w, "response", "participant", within = c("A", "B", "C", "D"),
         between = c("grp", "site"), posthoc = list(
   ph("D", "~D", "bonferroni"), ph("grp:D", "~grp*D", "holm"),
   ph("grp:site", "~grp*site", "tukey", "between_lm")))
+
+# 7. pingouin's bundled mixed_anova_unbalanced data set (Group 3 between, unequal n x Time 4)
+pu <- read.csv(file.path(out_dir, "pingouin_mixed_unbalanced.csv"))
+analyse("pingouin_mixed_unbalanced", pu, "Scores", "Subject", within = "Time",
+        between = "Group", posthoc = list(ph("Group", "~Group", "tukey", "between_lm"),
+                                          ph("Time", "~Time", "holm")))
