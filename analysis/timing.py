@@ -1,0 +1,209 @@
+"""Blink–smile timing (thesis Ch5): blink events, distances to smile onset/offset, surrogate
+blink series from shuffled inter-blink intervals, paired t-tests with Cohen's d, and a helper that
+places blinks in a smile animation by the thesis's guideline.
+
+Notes
+-----
+Blink events (Ch5 §5.2.1) are local minima of the inter-eyelid distance; here a minimum counts
+when its prominence is at least ``min_depth`` × the signal's median (i.e. the eye at least that
+far closed) and minima closer than ``min_separation`` frames keep the deepest one.
+
+Distances (Ch5 §5.2.2), in frames: for an event at frame e, ``before = b⁻ − e`` with b⁻ the last
+blink at or before e (≤ 0) and ``after = b⁺ − e`` with b⁺ the first blink after e (> 0); NaN if
+there is none.
+
+Expected values (Nakano & Kitazawa, 2010): for each participant, 1000 surrogate blink series that
+keep the first blink and the multiset of inter-blink intervals (IBIs) but reorder the IBIs at
+random; the expected distance is the mean over the surrogates (NaNs ignored).
+
+Tests (Ch5 §5.3): two-tailed paired t-tests (``scipy.stats.ttest_rel``) of measured vs expected
+distances over participants, for onset/offset × before/after, with Cohen's d from the pooled SD,
+``d = (M_measured − M_expected) / sqrt((SD_measured² + SD_expected²) / 2)``.
+
+References
+----------
+Nakano, T., Kitazawa, S. (2010). Eyeblink entrainment at breakpoints of speech. Experimental Brain
+Research 205(4). Trutoiu, L. C., Hodgins, J. K., Cohn, J. F. (2013). The temporal connection
+between smiles and blinks. IEEE FG. Thesis Ch5, and Ch6 §6.1 for the animation guideline.
+
+Examples
+--------
+>>> event_distances(np.array([10, 50, 90]), 60)
+(-10.0, 30.0)
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+from scipy import stats
+from scipy.signal import find_peaks
+
+MEASURES = ("onset_before", "onset_after", "offset_before", "offset_after")
+
+
+def blink_events(distance: np.ndarray, *, min_depth: float = 0.5,
+                 min_separation: int = 5) -> np.ndarray:
+    """Frames of blinks (inter-eyelid distance minima) in one participant's signal.
+
+    Parameters
+    ----------
+    distance : numpy.ndarray
+        Inter-eyelid distance per frame (Ch5: 30 fps video).
+    min_depth : float
+        Minimum prominence of a blink as a fraction of the median distance.
+    min_separation : int
+        Minimum frames between two blinks.
+
+    Returns
+    -------
+    numpy.ndarray
+        Sorted frame indices of the blinks' closed frames.
+    """
+    d = np.asarray(distance, dtype=float)
+    if d.ndim != 1 or len(d) < 3:
+        raise ValueError(f"distance: expected a 1-D signal of >= 3 frames, got {d.shape}")
+    if not 0 < min_depth <= 1:
+        raise ValueError(f"min_depth: must be in (0, 1], got {min_depth}")
+    peaks, _ = find_peaks(-d, prominence=min_depth * float(np.median(d)),
+                          distance=max(int(min_separation), 1))
+    return peaks
+
+
+def event_distances(blinks: np.ndarray, event: float) -> tuple[float, float]:
+    """(before, after) distances in frames from ``event`` to the nearest blinks (NaN if none)."""
+    b = np.sort(np.asarray(blinks, dtype=float))
+    earlier, later = b[b <= event], b[b > event]
+    before = float(earlier[-1] - event) if len(earlier) else float("nan")
+    after = float(later[0] - event) if len(later) else float("nan")
+    return before, after
+
+
+def surrogate_blinks(blinks: np.ndarray, rng: np.random.Generator, n: int = 1000) -> np.ndarray:
+    """``n`` surrogate series (n × len(blinks)): the first blink, then the IBIs reordered."""
+    b = np.sort(np.asarray(blinks, dtype=float))
+    if len(b) < 2:
+        return np.tile(b, (n, 1))
+    ibis = np.diff(b)
+    order = np.argsort(rng.random((n, len(ibis))), axis=1)
+    return b[0] + np.concatenate([np.zeros((n, 1)), np.cumsum(ibis[order], axis=1)], axis=1)
+
+
+def _distances(blinks: np.ndarray, onset: float, offset: float) -> dict[str, float]:
+    ob, oa = event_distances(blinks, onset)
+    fb, fa = event_distances(blinks, offset)
+    return {"onset_before": ob, "onset_after": oa, "offset_before": fb, "offset_after": fa}
+
+
+@dataclass(frozen=True)
+class SmileEvents:
+    """One participant's blinks (frames) and smile onset and offset (frames)."""
+
+    participant: str
+    blinks: np.ndarray
+    onset: float
+    offset: float
+
+
+def measured_and_expected(events: Sequence[SmileEvents], *, n_surrogates: int = 1000,
+                          seed: int = 0) -> pd.DataFrame:
+    """Per participant × measure: the measured distance and its surrogate expectation.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns ``participant, measure, measured, expected`` (frames), one row per participant
+        and measure of :data:`MEASURES`.
+    """
+    if n_surrogates < 1:
+        raise ValueError(f"n_surrogates: must be >= 1, got {n_surrogates}")
+    rng = np.random.default_rng(seed)
+    rows = []
+    for ev in events:
+        if ev.offset < ev.onset:
+            raise ValueError(f"offset: participant {ev.participant!r} ends before onset")
+        measured = _distances(ev.blinks, ev.onset, ev.offset)
+        surrogates = surrogate_blinks(ev.blinks, rng, n_surrogates)
+        sims = pd.DataFrame([_distances(s, ev.onset, ev.offset) for s in surrogates])
+        for m in MEASURES:
+            expected = float(np.nanmean(sims[m])) if sims[m].notna().any() else float("nan")
+            rows.append({"participant": ev.participant, "measure": m,
+                         "measured": measured[m], "expected": expected})
+    return pd.DataFrame(rows, columns=["participant", "measure", "measured", "expected"])
+
+
+def cohens_d(a: np.ndarray, b: np.ndarray) -> float:
+    """Cohen's d of ``a − b`` with the pooled SD ``sqrt((SD_a² + SD_b²) / 2)``."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    pooled = np.sqrt((a.var(ddof=1) + b.var(ddof=1)) / 2.0)
+    return float((a.mean() - b.mean()) / pooled) if pooled > 0 else float("nan")
+
+
+def timing_tests(table: pd.DataFrame) -> pd.DataFrame:
+    """Paired t-tests (two-tailed) of measured vs expected per measure, with Cohen's d.
+
+    Participants with a NaN in a measure are left out of that measure's test (``n`` says how
+    many remain).
+    """
+    out = []
+    for m in MEASURES:
+        sub = table[table["measure"] == m].dropna(subset=["measured", "expected"])
+        n = len(sub)
+        if n >= 2:
+            res = stats.ttest_rel(sub["measured"], sub["expected"])
+            t, p = float(res.statistic), float(res.pvalue)
+            d = cohens_d(sub["measured"].to_numpy(), sub["expected"].to_numpy())
+        else:
+            t = p = d = float("nan")
+        out.append({"measure": m, "n": n, "measured_mean": sub["measured"].mean(),
+                    "expected_mean": sub["expected"].mean(), "t": t, "df": n - 1, "p": p,
+                    "cohens_d": d})
+    return pd.DataFrame(out)
+
+
+def blink_smile_timing(events: Sequence[SmileEvents] | Mapping[str, SmileEvents], *,
+                       n_surrogates: int = 1000, seed: int = 0) -> pd.DataFrame:
+    """Ch5's whole analysis: :func:`measured_and_expected` then :func:`timing_tests`."""
+    items = list(events.values()) if isinstance(events, Mapping) else list(events)
+    return timing_tests(measured_and_expected(items, n_surrogates=n_surrogates, seed=seed))
+
+
+def place_blinks(onset: int, offset: int, fps: float, n_frames: int, *,
+                 lead_s: float = 2.0, before_offset_s: float = 0.25) -> list[int]:
+    """Closed-eye frames for blinks in a smile animation, by the thesis's guideline.
+
+    Ch6 §6.1: "Eye blinks should occur well in advance of the start of the smile (2 seconds) and
+    very close to the smile end (less than half a second), before the face reaches a fully
+    neutral position." One blink goes ``lead_s`` before ``onset`` if that frame is in the clip,
+    one ``before_offset_s`` before ``offset`` (never before the onset).
+
+    Parameters
+    ----------
+    onset, offset : int
+        Smile start and end frames in the clip.
+    fps : float
+        Frame rate of the clip.
+    n_frames : int
+        Clip length in frames.
+    lead_s, before_offset_s : float
+        Seconds before onset and before offset (``before_offset_s`` must be < 0.5).
+
+    Returns
+    -------
+    list of int
+        Frames at which the eye is closed, in time order.
+    """
+    if not 0 <= onset <= offset < n_frames:
+        raise ValueError(f"onset/offset: need 0 <= onset <= offset < n_frames, got "
+                         f"{onset}, {offset}, {n_frames}")
+    if not 0 <= before_offset_s < 0.5:
+        raise ValueError(f"before_offset_s: the guideline says < 0.5 s, got {before_offset_s}")
+    frames = []
+    early = int(round(onset - lead_s * fps))
+    if early >= 0:
+        frames.append(early)
+    frames.append(max(int(round(offset - before_offset_s * fps)), onset))
+    return frames

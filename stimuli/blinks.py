@@ -1,0 +1,281 @@
+"""Blinks: segmentation of inter-eyelid distance signals, FC/NC normalisation, blink curves.
+
+Notes
+-----
+Segmentation follows Ch2 §2.2.3 "Real profiles":
+
+1. a zero-phase 10-frame filter (a 10-tap moving average run forward and backward,
+   ``scipy.signal.filtfilt``);
+2. local minima of the filtered distance;
+3. for each minimum m the baseline is the mean distance over m ± 100 frames; searching backward
+   (start) and forward (end) from m, at most 300 frames, the first frame whose gradient (change
+   between consecutive values, averaged over 10 frames, absolute value) is below 0.1 and whose
+   distance is above the baseline is the blink's start / end. The averaging window is the one
+   outside the blink: the 10 frames before a start candidate, the 10 after an end candidate.
+
+The thesis removed false positives by visual inspection; here a minimum counts as a blink only if
+it lies below ``(1 - min_depth) × baseline`` (default: at least half closed), and overlapping
+candidates keep the deepest one. The 0.1 threshold is in distance units per frame of the signal,
+as in the thesis (its signal was in image pixels at 300 fps): rescale it for other units.
+
+Normalisation (Ch2 §2.3.1): closure ``w = 1 - d / d_open`` with ``d_open`` the mean distance at
+the blink's start and end; naturally closed (NC) keeps ``w`` (a blink that does not reach zero
+distance does not reach 1), fully closed (FC) divides by its maximum so the eye closes fully.
+
+Rendering (Ch2 §2.3.1): curves are made at 300 fps and brought to 30 fps either with motion blur
+(the mean of the 10 frames centred on each output frame, offsets -5 … +4) or without (every 10th
+frame), see :func:`downsample`; the renderer applies the same operation to images.
+
+A blink "of N frames" at 30 fps spans N frames from its start to its end key inclusive:
+``10 (N - 1) + 1`` frames at 300 fps (Figure 2.8: 61 and 101 frames are the 7- and 11-frame
+blinks). Its closed frame is snapped to a 30 fps frame so that a fully closed blink without blur
+shows a fully closed frame.
+
+References
+----------
+Trutoiu, L. C., Carter, E. J., Matthews, I., Hodgins, J. K. (2011). Modeling and animating eye
+blinks. ACM Transactions on Applied Perception 8(3). Thesis Ch2 §2.2.3, §2.3.
+
+Examples
+--------
+>>> import numpy as np
+>>> t = np.arange(3000)
+>>> d = 10 - 9.5 * np.exp(-((t - 1500) / 20.0) ** 2)
+>>> [(b.start < 1500 < b.end) for b in find_blinks(d)]
+[True]
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+from scipy.signal import filtfilt
+
+from stimuli.profiles import PCAProfileModel, ease_profile, linear_profile, retime
+
+PROFILES = ("model", "real", "SL", "AL", "SL-ease", "AL-ease")
+"""Blink profile names (Ch2 §2.2.3): data-driven, recorded, and the four textbook curves."""
+
+DURATIONS = (7, 9, 11, 13)
+"""Blink durations of Ch2 Exp2, in frames at 30 fps."""
+
+Amplitude = Literal["FC", "NC"]
+
+
+@dataclass(frozen=True)
+class Blink:
+    """One segmented blink: frame indices of its start, closed (minimum) and end frames."""
+
+    start: int
+    minimum: int
+    end: int
+
+    @property
+    def closing(self) -> int:
+        """Closing duration in frame intervals."""
+        return self.minimum - self.start
+
+    @property
+    def opening(self) -> int:
+        """Opening duration in frame intervals."""
+        return self.end - self.minimum
+
+
+def smooth(signal: np.ndarray, window: int = 10) -> np.ndarray:
+    """Zero-phase moving average: a ``window``-tap mean filtered forward and backward."""
+    signal = np.asarray(signal, dtype=float)
+    if window <= 1:
+        return signal.copy()
+    b = np.ones(window) / window
+    return filtfilt(b, [1.0], signal, padlen=min(3 * window, len(signal) - 1))
+
+
+def _averaged_gradient(x: np.ndarray, window: int) -> tuple[np.ndarray, np.ndarray]:
+    """|mean gradient| over the window ending at each frame and over the one starting there.
+
+    The start of a blink is tested on the window before it and the end on the window after it,
+    so "over the given window the distance is constant" refers to the open eye, not the blink.
+    """
+    pad = np.concatenate([np.full(window, x[0]), x, np.full(window, x[-1])])
+    n = len(x)
+    before = np.abs(pad[window: window + n] - pad[0:n]) / window
+    after = np.abs(pad[2 * window: 2 * window + n] - pad[window: window + n]) / window
+    return before, after
+
+
+def find_blinks(distance: np.ndarray, *, window: int = 10, gradient_threshold: float = 0.1,
+                baseline_half: int = 100, search: int = 300,
+                min_depth: float = 0.5) -> list[Blink]:
+    """Segment blinks in an inter-eyelid distance signal (Ch2 §2.2.3).
+
+    Parameters
+    ----------
+    distance : numpy.ndarray
+        Inter-eyelid distance per frame (the thesis: 300 fps, pixels).
+    window : int
+        Length of the zero-phase filter and of the gradient average (10).
+    gradient_threshold : float
+        Averaged-gradient limit for the start and end frames (0.1, distance units per frame).
+    baseline_half : int
+        Half-width of the baseline window around each minimum (100 frames).
+    search : int
+        How far to search for the start and end (300 frames each way).
+    min_depth : float
+        A minimum is a blink candidate only if below ``(1 - min_depth) × baseline``.
+
+    Returns
+    -------
+    list of Blink
+        In time order, non-overlapping; minima without a start or end in range are dropped.
+    """
+    d = smooth(distance, window)
+    n = len(d)
+    if n < 3:
+        return []
+    before, after = _averaged_gradient(d, window)
+    inner = np.arange(1, n - 1)
+    minima = inner[(d[inner] < d[inner - 1]) & (d[inner] <= d[inner + 1])]
+    found: list[Blink] = []
+    for m in sorted(minima, key=lambda i: d[i]):
+        base = d[max(0, m - baseline_half): m + baseline_half + 1].mean()
+        if d[m] > (1.0 - min_depth) * base:
+            continue
+        lo = max(0, m - search)
+        back = np.flatnonzero(((before < gradient_threshold) & (d > base))[lo:m][::-1])
+        ahead = np.flatnonzero(((after < gradient_threshold) & (d > base))[m + 1: m + search + 1])
+        if len(back) == 0 or len(ahead) == 0:
+            continue
+        blink = Blink(int(m - 1 - back[0]), int(m), int(m + 1 + ahead[0]))
+        if all(blink.end < b.start or blink.start > b.end for b in found):
+            found.append(blink)
+    return sorted(found, key=lambda b: b.start)
+
+
+def closure(distance: np.ndarray, blink: Blink, amplitude: Amplitude = "NC") -> np.ndarray:
+    """Closure ``w`` (0 open … 1 closed) of one blink, normalised FC or NC.
+
+    Raises
+    ------
+    ValueError
+        Naming ``amplitude`` if it is not ``"FC"`` or ``"NC"``.
+    """
+    segment = np.asarray(distance, dtype=float)[blink.start: blink.end + 1]
+    d_open = 0.5 * (segment[0] + segment[-1])
+    w = 1.0 - segment / d_open
+    return normalise(w, amplitude)
+
+
+def normalise(w: np.ndarray, amplitude: Amplitude) -> np.ndarray:
+    """FC: scale so the maximum closure is 1; NC: unchanged (natural amplitude)."""
+    if amplitude == "NC":
+        return np.asarray(w, dtype=float).copy()
+    if amplitude == "FC":
+        peak = float(np.max(w))
+        if peak <= 0:
+            raise ValueError("amplitude: cannot normalise FC a profile that never closes")
+        return np.asarray(w, dtype=float) / peak
+    raise ValueError(f"amplitude: must be 'FC' or 'NC', got {amplitude!r}")
+
+
+def downsample(high: np.ndarray, factor: int = 10, blur: bool = True) -> np.ndarray:
+    """Bring a high-rate sequence (curve or image stack, time on axis 0) down by ``factor``.
+
+    With ``blur`` each output frame ``k`` is the mean of input frames ``k·factor - factor/2 …
+    k·factor + factor/2 - 1`` (edges repeat the first / last frame); without, it is input frame
+    ``k·factor``. Output length is ``(len(high) - 1) // factor + 1``.
+    """
+    high = np.asarray(high)
+    n_out = (len(high) - 1) // factor + 1
+    centres = np.arange(n_out) * factor
+    if not blur:
+        return high[centres]
+    offsets = np.arange(factor) - factor // 2
+    idx = np.clip(centres[:, None] + offsets[None, :], 0, len(high) - 1)
+    return high[idx].astype(float).mean(axis=1)
+
+
+def _apex_30(n_frames: int, fraction: float) -> int:
+    return int(min(max(round((n_frames - 1) * fraction), 1), n_frames - 2))
+
+
+def blink_curve(profile: str, *, duration_frames: int | None = None,
+                amplitude: Amplitude = "FC", exemplar: int = 1, seed: int = 0,
+                model: PCAProfileModel, real: list[np.ndarray], factor: int = 10,
+                ) -> np.ndarray:
+    """Closure curve of one blink at ``30 × factor`` fps (the rate it is rendered at).
+
+    Parameters
+    ----------
+    profile : str
+        One of :data:`PROFILES` (case-insensitive).
+    duration_frames : int, optional
+        Blink length in 30 fps frames (N, start and end keys inclusive); by default the model's
+        sampled duration ("model" and the textbook curves) or the recording's ("real").
+    amplitude : {"FC", "NC"}
+        Fully or naturally closed.
+    exemplar : int
+        Which exemplar (1-based): the model sample's seed, the recorded blink's index, and for
+        AL/AL-ease the closing fraction of the model exemplar with the same number.
+    seed : int
+        Base seed combined with ``exemplar``.
+    model : PCAProfileModel
+        Blink model fitted on NC closure at 300 fps.
+    real : list of numpy.ndarray
+        Recorded blinks as NC closure at 300 fps.
+    factor : int
+        Render-rate multiple of 30 fps (10 → 300 fps).
+
+    Returns
+    -------
+    numpy.ndarray
+        Closure at 300 fps, starting and ending at the blink's open keys.
+    """
+    kind = {p.lower(): p for p in PROFILES}.get(str(profile).lower())
+    if kind is None:
+        raise ValueError(f"profile: unknown {profile!r}; choose one of {list(PROFILES)}")
+    if duration_frames is not None and not 3 <= int(duration_frames) <= 60:
+        raise ValueError(f"duration_frames: must be in 3..60, got {duration_frames}")
+    if kind == "real":
+        if not real:
+            raise ValueError("exemplar: no recorded blinks available for the 'real' profile")
+        w = real[(int(exemplar) - 1) % len(real)]
+        if duration_frames is not None:
+            n_hi = factor * (int(duration_frames) - 1)
+            a = int(np.argmax(w))
+            frac = a / (len(w) - 1)
+            n_c = factor * _apex_30(int(duration_frames), frac)
+            w = retime(w, a, n_c, n_hi - n_c)
+        return normalise(w, amplitude)
+    body, c, o = model.sample(np.random.default_rng([int(seed), int(exemplar)]))
+    if duration_frames is None:
+        duration_frames = max(int(round((c + o) * 30.0 / model.fps)) + 1, 4)
+    n = int(duration_frames)
+    apex30 = (n - 1) / 2 if kind in ("SL", "SL-ease") else _apex_30(n, c / (c + o))
+    n_hi = factor * (n - 1) + 1
+    apex_hi = factor * apex30
+    if kind == "model":
+        w = retime(body, model.closing_len, int(apex_hi), n_hi - 1 - int(apex_hi))
+    else:
+        make = linear_profile if kind in ("SL", "AL") else ease_profile
+        w = make(n_hi, apex=apex_hi) * float(np.max(body))  # NC keeps the model's amplitude
+    w[0] = w[-1] = 0.0  # the blink starts and ends exactly at its open keys
+    return normalise(w, amplitude)
+
+
+def lower_lid(closure_curve: np.ndarray, motion: str) -> tuple[np.ndarray, np.ndarray]:
+    """Lower-lid displacement (vertical, horizontal) for a closure curve (Ch2 Exp3).
+
+    The lower lid rises and moves towards the nose as the eye closes (Figure 2.2); here both
+    displacements are proportional to the closure, in units of the renderer (fractions of the eye
+    opening and of the eye width). ``motion`` is one of ``both``, ``vertical``, ``horizontal``,
+    ``none``.
+    """
+    gains = {"both": (1.0, 1.0), "vertical": (1.0, 0.0), "horizontal": (0.0, 1.0),
+             "none": (0.0, 0.0)}
+    if motion not in gains:
+        raise ValueError(f"lower_lid: unknown {motion!r}; choose one of {sorted(gains)}")
+    gv, gh = gains[motion]
+    w = np.clip(np.asarray(closure_curve, dtype=float), 0.0, None)
+    return gv * w, gh * w
