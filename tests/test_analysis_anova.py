@@ -46,8 +46,9 @@ def assert_matches(mine: pd.DataFrame, theirs: list[dict], keys: list[str], rtol
         expected = merged[f"{col}_ref"].astype(float).to_numpy()
         got = merged[col].astype(float).to_numpy()
         defined = ~np.isnan(expected)
-        np.testing.assert_allclose(got[defined], expected[defined], rtol=rtol, atol=1e-300,
-                                   err_msg=f"column {col}")
+        np.testing.assert_allclose(
+            got[defined], expected[defined], rtol=rtol, atol=1e-300, err_msg=f"column {col}"
+        )
 
 
 @pytest.mark.parametrize("name", DESIGNS)
@@ -95,10 +96,24 @@ def test_statsmodels_ezanova_values():
     data, _ = load("statsmodels_rm")
     a = rm_anova(data, "DV", "id", within=["A", "B", "D"]).anova.set_index("effect")
     # statsmodels/stats/tests/test_anova_rm.py, "reproduces R ezANOVA"
-    expected = {"A": 8.7650709, "B": 8.4985785, "D": 20.5076546, "A:B": 0.8457797,
-                "A:D": 21.7593382, "B:D": 6.2416695, "A:B:D": 5.4253359}
-    pvals = {"A": 0.021087505, "B": 0.003833921, "D": 0.002704428, "A:B": 0.450021759,
-             "A:D": 0.002301792, "B:D": 0.011536846, "A:B:D": 0.018010647}
+    expected = {
+        "A": 8.7650709,
+        "B": 8.4985785,
+        "D": 20.5076546,
+        "A:B": 0.8457797,
+        "A:D": 21.7593382,
+        "B:D": 6.2416695,
+        "A:B:D": 5.4253359,
+    }
+    pvals = {
+        "A": 0.021087505,
+        "B": 0.003833921,
+        "D": 0.002704428,
+        "A:B": 0.450021759,
+        "A:D": 0.002301792,
+        "B:D": 0.011536846,
+        "A:B:D": 0.018010647,
+    }
     for effect, f in expected.items():
         assert a.loc[effect, "F"] == pytest.approx(f, rel=1e-7)
         assert a.loc[effect, "p"] == pytest.approx(pvals[effect], rel=1e-6)
@@ -108,9 +123,15 @@ def test_thesis_multivariate_degrees_of_freedom():
     res, _ = fit("profiles43")
     mv = res.multivariate[res.multivariate.test == "Pillai"].set_index("effect")
     # thesis Ch2 Exp2 (43 participants): F(4, 39), F(3, 40), F(12, 31), F(1, 42)
-    for effect, dfs in {"profile": (4, 39), "duration": (3, 40), "character": (1, 42),
-                        "profile:duration:character": (12, 31), "profile:character": (4, 39),
-                        "duration:character": (3, 40), "profile:duration": (12, 31)}.items():
+    for effect, dfs in {
+        "profile": (4, 39),
+        "duration": (3, 40),
+        "character": (1, 42),
+        "profile:duration:character": (12, 31),
+        "profile:character": (4, 39),
+        "duration:character": (3, 40),
+        "profile:duration": (12, 31),
+    }.items():
         assert tuple(mv.loc[effect, ["df1", "df2"]]) == dfs, effect
 
 
@@ -142,14 +163,17 @@ def test_missing_responses_are_ignored_not_averaged_as_zero():
     pd.testing.assert_frame_equal(res.anova, ref.anova)
 
 
-@pytest.mark.parametrize("kwargs, message", [
-    ({"dv": "nope"}, "`dv` column 'nope'"),
-    ({"subject": "who"}, "`subject` column 'who'"),
-    ({"within": ["angle", "tilt"]}, "`within` factor 'tilt'"),
-    ({"between": "noise", "within": "angle"}, "`between` factor 'noise' varies within"),
-    ({"within": ["angle", "angle"]}, "columns used twice"),
-    ({"observed": "angle"}, "`observed` factor 'angle'"),
-])
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        ({"dv": "nope"}, "`dv` column 'nope'"),
+        ({"subject": "who"}, "`subject` column 'who'"),
+        ({"within": ["angle", "tilt"]}, "`within` factor 'tilt'"),
+        ({"between": "noise", "within": "angle"}, "`between` factor 'noise' varies within"),
+        ({"within": ["angle", "angle"]}, "columns used twice"),
+        ({"observed": "angle"}, "`observed` factor 'angle'"),
+    ],
+)
 def test_validation_errors_name_the_argument(kwargs, message):
     data, _ = load("md_12_1")
     args = {"dv": "rt", "subject": "id", "within": ["angle", "noise"], **kwargs}
@@ -169,7 +193,8 @@ def random_within(seed, n=12, levels=(3, 4)):
     rng = np.random.default_rng(seed)
     grid = pd.MultiIndex.from_product(
         [range(n)] + [[f"{chr(97 + i)}{j}" for j in range(k)] for i, k in enumerate(levels)],
-        names=["participant", *"ABDE"[: len(levels)]]).to_frame(index=False)  # "C" upsets patsy
+        names=["participant", *"ABDE"[: len(levels)]],
+    ).to_frame(index=False)  # "C" upsets patsy
     subj = rng.normal(0, 1, n)[grid.participant]
     grid["response"] = subj + rng.normal(0, 1, len(grid)) + 0.3 * (grid["A"] == "a1")
     return grid
@@ -190,18 +215,31 @@ def test_agrees_with_statsmodels_anovarm(seed):
 def test_agrees_with_pingouin_rm_anova_two_within(seed):
     data = random_within(seed, levels=(3, 4))
     mine = rm_anova(data, "response", "participant", ["A", "B"]).anova
-    theirs = pg.rm_anova(data, dv="response", within=["A", "B"], subject="participant",
-                         effsize="ng2", correction=True)
-    for col_mine, col_pg in [("F", "F"), ("p", "p_unc"), ("ges", "ng2"), ("eps_gg", "eps"),
-                             ("p_gg", "p_GG_corr"), ("SS", "SS")]:
+    theirs = pg.rm_anova(
+        data,
+        dv="response",
+        within=["A", "B"],
+        subject="participant",
+        effsize="ng2",
+        correction=True,
+    )
+    for col_mine, col_pg in [
+        ("F", "F"),
+        ("p", "p_unc"),
+        ("ges", "ng2"),
+        ("eps_gg", "eps"),
+        ("p_gg", "p_GG_corr"),
+        ("SS", "SS"),
+    ]:
         np.testing.assert_allclose(mine[col_mine], theirs[col_pg], rtol=1e-7, err_msg=col_mine)
 
 
 def test_agrees_with_pingouin_mixed_anova_on_its_balanced_dataset():
     data = pg.read_dataset("mixed_anova")  # pingouin's bundled data: 2 groups x 3 times
     mine = rm_anova(data, "Scores", "Subject", "Time", "Group").anova
-    theirs = pg.mixed_anova(data, dv="Scores", within="Time", between="Group",
-                            subject="Subject", effsize="np2")
+    theirs = pg.mixed_anova(
+        data, dv="Scores", within="Time", between="Group", subject="Subject", effsize="np2"
+    )
     for col_mine, col_pg in [("F", "F"), ("p", "p_unc"), ("pes", "np2"), ("SS", "SS")]:
         np.testing.assert_allclose(mine[col_mine], theirs[col_pg], rtol=1e-7, err_msg=col_mine)
 
@@ -211,8 +249,9 @@ def test_pingouin_unbalanced_mixed_within_ss_is_not_type_iii():
     # are unequal; afex/car (Type III, the fixture) and rm_anova average the groups equally.
     data, ref = load("pingouin_mixed_unbalanced")
     mine = rm_anova(data, "Scores", "Subject", "Time", "Group").anova.set_index("effect")
-    theirs = pg.mixed_anova(data, dv="Scores", within="Time", between="Group",
-                            subject="Subject").set_index("Source")
+    theirs = pg.mixed_anova(
+        data, dv="Scores", within="Time", between="Group", subject="Subject"
+    ).set_index("Source")
     r_time = next(r for r in ref["anova"] if r["effect"] == "Time")
     assert mine.loc["Time", "SS"] == pytest.approx(r_time["SS"], rel=1e-9)
     assert abs(theirs.loc["Time", "SS"] - r_time["SS"]) > 0.1
@@ -223,8 +262,9 @@ def test_pingouin_sphericity_on_mixed_data_ignores_groups():
     # use the within-group (error) SSP matrix, which pingouin's own mixed_anova also uses.
     data = pg.read_dataset("mixed_anova")
     mine = rm_anova(data, "Scores", "Subject", "Time", "Group").sphericity.set_index("effect")
-    mixed = pg.mixed_anova(data, dv="Scores", within="Time", between="Group", subject="Subject",
-                           correction=True)
+    mixed = pg.mixed_anova(
+        data, dv="Scores", within="Time", between="Group", subject="Subject", correction=True
+    )
     assert mine.loc["Time", "W"] == pytest.approx(mixed["W_spher"].iloc[1], rel=1e-7)
     plain = pg.sphericity(data, dv="Scores", within="Time", subject="Subject")
     assert abs(plain.W - mine.loc["Time", "W"]) > 1e-4

@@ -29,8 +29,12 @@ def _manifest(path: Path) -> list[dict[str, str]]:
 def _specs(make_b: dict | None = None) -> list[ClipSpec]:
     return [
         ClipSpec("blink-a", "blink-a.mp4", {"profile": "SL", "duration": "9"}, {}),
-        ClipSpec("blink-b", "sub/blink-b.webm", {"profile": "AL", "duration": "9"},
-                 make_b if make_b is not None else {"model": "placeholder"}),
+        ClipSpec(
+            "blink-b",
+            "sub/blink-b.webm",
+            {"profile": "AL", "duration": "9"},
+            make_b if make_b is not None else {"model": "placeholder"},
+        ),
     ]
 
 
@@ -39,8 +43,15 @@ def test_placeholder_clips_are_valid_video_with_manifest(tmp_path: Path) -> None
     assert manifest == tmp_path / "manifest.csv"
     rows = _manifest(manifest)
     assert [r["stimulus"] for r in rows] == ["blink-a", "blink-b"]
-    assert list(rows[0])[:7] == ["stimulus", "file", "curve", "fps", "frames", "sha256",
-                                 "spec_hash"]
+    assert list(rows[0])[:7] == [
+        "stimulus",
+        "file",
+        "curve",
+        "fps",
+        "frames",
+        "sha256",
+        "spec_hash",
+    ]
     assert rows[0]["profile"] == "SL" and rows[1]["duration"] == "9"
     for row in rows:
         clip = tmp_path / row["file"]
@@ -73,8 +84,10 @@ def test_rebuild_is_incremental(tmp_path: Path) -> None:
     assert (a.stat().st_mtime_ns, b.stat().st_mtime_ns) == before
 
     # Changing one spec re-renders only that clip (here b's levels change its spec hash).
-    changed = [_specs()[0], ClipSpec("blink-b", "sub/blink-b.webm", {"profile": "AL",
-                                                                       "duration": "11"}, {})]
+    changed = [
+        _specs()[0],
+        ClipSpec("blink-b", "sub/blink-b.webm", {"profile": "AL", "duration": "11"}, {}),
+    ]
     build_clips(changed, tmp_path, progress=False)
     assert a.stat().st_mtime_ns == before[0]
     assert b.stat().st_mtime_ns != before[1]
@@ -99,8 +112,7 @@ def test_unknown_model_or_key_names_stimulus_and_key(tmp_path: Path) -> None:
     with pytest.raises(ValueError, match=r"blink-b.*'model'"):
         build_clips(_specs({"model": "no-such-model"}), tmp_path, progress=False)
     with pytest.raises(ValueError, match=r"blink-b.*'colour'"):
-        build_clips(_specs({"model": "placeholder", "colour": "red"}), tmp_path,
-                    progress=False)
+        build_clips(_specs({"model": "placeholder", "colour": "red"}), tmp_path, progress=False)
     with pytest.raises(ValueError, match="width"):
         build_clips(_specs(), tmp_path, width=321, progress=False)
     dup = [_specs()[0], _specs()[0]]

@@ -1,0 +1,50 @@
+# The two commands of the README: `make run` and `make test`. Everything else is underneath.
+PYTHON ?= $(shell command -v python3.11 || command -v python3)
+VENV := .venv
+BIN := $(VENV)/bin
+INSTALLED := $(VENV)/.installed
+HOST ?= 127.0.0.1
+PORT ?= 8000
+
+.PHONY: run test install clips demo-clips db chromium lint bench clean
+
+run: install demo-clips db
+	$(BIN)/perceptlab serve --host $(HOST) --port $(PORT) --experiments experiments
+
+test: install chromium
+	$(BIN)/python -m pytest $(PYTEST_ARGS)
+
+install: $(INSTALLED)
+
+$(BIN)/python:
+	$(PYTHON) -m venv $(VENV)
+
+$(INSTALLED): pyproject.toml | $(BIN)/python
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -e '.[test]'
+	touch $@
+
+demo-clips: install
+	$(BIN)/perceptlab stimuli build experiments/demo.yaml
+
+clips: install
+	$(BIN)/perceptlab stimuli build experiments/*.yaml
+
+db: install
+	$(BIN)/perceptlab db upgrade
+
+# Browser tests drive Debian's Chromium; install it when missing and we may (root).
+chromium:
+	@if [ -x /usr/bin/chromium ]; then :; \
+	elif [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null; then \
+		apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium; \
+	else echo "note: /usr/bin/chromium is missing; the browser tests will be skipped (apt-get install chromium)"; fi
+
+lint: install
+	$(BIN)/ruff check server analysis stimuli tests bench migrations
+
+bench: install
+	$(BIN)/python bench/server.py
+
+clean:
+	rm -rf $(VENV) perceptlab.db perceptlab.db-wal perceptlab.db-shm stimuli/clips
