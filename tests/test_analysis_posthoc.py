@@ -45,8 +45,8 @@ def aligned(mine: pd.DataFrame, ref: pd.DataFrame) -> pd.DataFrame:
         for _, r in ref.iterrows():
             by_ok = (pd.isna(r["by"]) and row["by"] is None) or r["by"] == row["by"]
             rl, rr = (side(s) for s in r["contrast"].split(" - "))
-            if by_ok and {frozenset(rl), frozenset(rr)} == {frozenset(left), frozenset(right)}:
-                sign = 1 if frozenset(rl) == frozenset(left) else -1
+            if by_ok and {rl, rr} == {left, right}:
+                sign = 1 if rl == left else -1
                 low, high = (r.ci_low, r.ci_high) if sign == 1 else (-r.ci_high, -r.ci_low)
                 out.append(
                     {
