@@ -69,7 +69,20 @@ pairs_rows <- function(em, adjust, spec) {
              ci_low = adj$lower.CL, ci_high = adj$upper.CL, stringsAsFactors = FALSE)
 }
 
-analyse <- function(name, data, dv, id, within = NULL, between = NULL, posthoc = list()) {
+# Cousineau-Morey within-participant SEs as afex_plot(error = "within") computes them
+cm_rows <- function(fit, factors) {
+  m <- as.data.frame(afex_plot(fit, factors[1], if (length(factors) > 1) factors[-1],
+                               error = "within", return = "data")$means)
+  out <- m[factors]
+  out[] <- lapply(out, as.character)
+  out$effect <- paste(factors, collapse = ":")
+  out$mean <- m$y
+  out$se_cm <- m$error
+  out
+}
+
+analyse <- function(name, data, dv, id, within = NULL, between = NULL, posthoc = list(),
+                    cm = list()) {
   write.csv(data, file.path(out_dir, paste0(name, ".csv")), row.names = FALSE)
   fit <- aov_ez(id = id, dv = dv, data = data, within = within, between = between,
                 fun_aggregate = mean, type = 3,
@@ -93,6 +106,7 @@ analyse <- function(name, data, dv, id, within = NULL, between = NULL, posthoc =
     ph[[length(ph) + 1]] <- pairs_rows(em, p$adjust, p$spec)
   }
   res$posthoc <- if (length(ph)) do.call(rbind, ph) else NULL
+  res$cousineau_morey <- lapply(cm, function(f) cm_rows(fit, f))
   res$source <- paste("R", getRversion(), "afex", packageVersion("afex"), "car",
                       packageVersion("car"), "emmeans", packageVersion("emmeans"))
   write_json(res, file.path(out_dir, paste0(name, ".json")), digits = NA, na = "null",
@@ -110,7 +124,8 @@ analyse("md_12_1", md, "rt", "id", within = c("angle", "noise"), posthoc = list(
   ph("angle", "~angle", "bonferroni"), ph("angle", "~angle", "holm"),
   ph("angle", "~angle", "tukey", "univariate"), ph("noise", "~noise", "tukey", "univariate"),
   ph("angle:noise", "~angle*noise", "bonferroni"),
-  ph("angle|noise", "~angle|noise", "holm"), ph("noise|angle", "~noise|angle", "bonferroni")))
+  ph("angle|noise", "~angle|noise", "holm"), ph("noise|angle", "~noise|angle", "bonferroni")),
+  cm = list(c("angle", "noise"), "angle"))
 
 # 2. O'Brien & Kaiser (1985), as afex's obk.long: treatment (3) x gender (2) between with
 #    unequal n, phase (3) x hour (5) within, N = 16
@@ -123,7 +138,8 @@ analyse("obk", obk, "value", "id", within = c("phase", "hour"),
   ph("treatment:gender", "~treatment*gender", "tukey", "between_lm"),
   ph("phase", "~phase", "bonferroni"), ph("phase", "~phase", "holm"),
   ph("treatment:phase", "~treatment*phase", "holm"),
-  ph("phase|treatment", "~phase|treatment", "bonferroni")))
+  ph("phase|treatment", "~phase|treatment", "bonferroni")),
+  cm = list(c("phase", "hour"), "phase"))
 
 # 3. statsmodels' AnovaRM test data (reproduces ezANOVA): A (2) x B (3) x D (2) within, N = 8
 sm <- read.csv(file.path(out_dir, "statsmodels_rm.csv"))
