@@ -73,11 +73,9 @@ pairs_rows <- function(em, adjust, spec) {
 cm_rows <- function(fit, factors) {
   m <- as.data.frame(afex_plot(fit, factors[1], if (length(factors) > 1) factors[-1],
                                error = "within", return = "data")$means)
-  out <- m[factors]
-  out[] <- lapply(out, as.character)
-  out$effect <- paste(factors, collapse = ":")
-  out$mean <- m$y
-  out$se_cm <- m$error
+  out <- data.frame(effect = rep(paste(factors, collapse = ":"), nrow(m)),
+                    mean = as.numeric(m$y), se_cm = as.numeric(m$error))
+  for (f in factors) out[[f]] <- as.character(m[[f]])
   out
 }
 
@@ -131,6 +129,7 @@ analyse("md_12_1", md, "rt", "id", within = c("angle", "noise"), posthoc = list(
 #    unequal n, phase (3) x hour (5) within, N = 16
 data(obk.long, package = "afex")
 obk <- obk.long[c("id", "treatment", "gender", "phase", "hour", "value")]
+obk$hour <- factor(paste0("h", obk$hour))  # afex would rename "1" to "X1"
 analyse("obk", obk, "value", "id", within = c("phase", "hour"),
         between = c("treatment", "gender"), posthoc = list(
   ph("treatment", "~treatment", "bonferroni"), ph("treatment", "~treatment", "holm"),
