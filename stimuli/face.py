@@ -1,22 +1,23 @@
-"""Schematic faces drawn with numpy: an eye region for blinks, a lower face for smiles.
+"""Schematic faces drawn with numpy: an eye region for blinks, a face for smiles.
 
-Each drawing is a pure function of the frame's channel values (blink, lower-lid offsets, smile,
-head pitch) and of a :class:`Character` (colours and proportions), so two frames with equal values
-are equal images. That lets the renderer cache frames and lets motion blur be an exact average of
-sub-frames.
+Each drawing is a pure function of the frame's channel values (blink, lower-lid offsets, smile
+vertices, head pitch) and of a :class:`Character`, so equal values give equal images: the renderer
+caches frames, and motion blur is an exact average of sub-frames.
 
 Notes
 -----
-Geometry is in units of the frame height ``h`` so every size renders the same picture. Edges are
-anti-aliased with a one-pixel linear ramp on a signed distance, which keeps sub-pixel lid motion
-visible (a hard threshold would quantise a 9-frame blink into a few visible steps).
+Coordinates are in face units (eye region: fractions of the frame height; smile face: mm), mapped
+to pixels once per face. Every element is painted only inside its bounding box, with a one-pixel
+linear ramp on a signed distance for anti-aliasing, which keeps sub-pixel lid motion visible.
 
-The eyelid model is the two-blendshape rig of the thesis (Ch1 eq. 1.1): the upper lid margin is
-``(1 - w) * open + w * closed`` with ``w`` the blink channel, 0 = open and 1 = closed.
+The eyelids are the two-blendshape rig of the thesis (Ch1 eq. 1.1): the upper-lid margin is
+``(1 - w) · open + w · closed`` with ``w`` the blink channel (0 open, 1 closed) and ``closed`` the
+lower-lid line. Head pitch is drawn stylised, as a rotation about the neck seen from slightly
+below: the face moves up by ``R sin(pitch)`` (R = 60 mm, backward pitch positive) and its
+vertical extent shrinks by ``cos(pitch)``.
 
 Examples
 --------
->>> import numpy as np
 >>> face = EyeRegion(CHARACTERS["photoreal"], 240, 320)
 >>> face.draw(blink=0.0).shape
 (240, 320, 3)
@@ -29,24 +30,13 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+SMILE_VERTICES = ("mouth_r", "mouth_l", "lip_upper", "lip_lower", "cheek_r", "cheek_l", "chin")
+"""The vertices a smile face is drawn from (mm, x to the viewer's right, y up, z to the camera)."""
+
 
 @dataclass(frozen=True)
 class Character:
-    """Colours (RGB 0–255) and proportions of a schematic character.
-
-    Attributes
-    ----------
-    name : str
-        Identifier used in ``make["character"]``.
-    skin, lid, iris, sclera, line, brow, mouth : tuple of int
-        Colours.
-    eye_width : float
-        Half-width of each eye as a fraction of the frame width.
-    eye_open : float
-        Upper-lid height above the eye's centre line when open, as a fraction of the frame height.
-    cartoon : bool
-        Cartoon characters get thick outlines and flat shading.
-    """
+    """Colours (RGB 0–255) and proportions of a schematic character."""
 
     name: str
     skin: tuple[int, int, int] = (226, 187, 160)
@@ -56,8 +46,10 @@ class Character:
     line: tuple[int, int, int] = (70, 40, 35)
     brow: tuple[int, int, int] = (90, 60, 45)
     mouth: tuple[int, int, int] = (170, 80, 80)
-    eye_width: float = 0.14
-    eye_open: float = 0.11
+    cheek: tuple[int, int, int] = (215, 150, 135)
+    background: tuple[int, int, int] = (60, 64, 72)
+    eye_width: float = 0.16
+    eye_open: float = 0.13
     cartoon: bool = False
 
 
@@ -66,30 +58,28 @@ CHARACTERS: dict[str, Character] = {
     "cartoon": Character(
         "cartoon", skin=(250, 214, 170), lid=(240, 196, 150), iris=(40, 90, 170),
         sclera=(255, 255, 255), line=(20, 20, 30), brow=(60, 40, 20), mouth=(200, 60, 70),
-        eye_width=0.16, eye_open=0.14, cartoon=True,
+        cheek=(245, 160, 150), eye_width=0.18, eye_open=0.16, cartoon=True,
     ),
+    "SD": Character("SD", skin=(232, 196, 172), iris=(90, 70, 50), mouth=(185, 90, 95),
+                    brow=(110, 80, 60)),
+    "KB": Character("KB", skin=(205, 160, 130), iris=(60, 80, 110), mouth=(160, 85, 80),
+                    brow=(60, 45, 35)),
+    "CP": Character("CP", skin=(250, 214, 170), iris=(40, 90, 170), sclera=(255, 255, 255),
+                    line=(20, 20, 30), mouth=(200, 60, 70), cheek=(245, 160, 150),
+                    cartoon=True),
 }
-"""Built-in characters; an unknown name is a ``ValueError`` in :func:`character`."""
+"""Built-in characters: blink characters (photoreal, cartoon) and smile characters (SD, KB, CP)."""
 
 
 def character(name: str) -> Character:
-    """Return the built-in character ``name``.
-
-    Raises
-    ------
-    ValueError
-        Naming the field ``character`` if the name is unknown.
-    """
+    """Return the built-in character ``name`` (``ValueError`` naming ``character`` if unknown)."""
     if name not in CHARACTERS:
         raise ValueError(f"character: unknown {name!r}; choose one of {sorted(CHARACTERS)}")
     return CHARACTERS[name]
 
 
 def tinted(base: Character, key: str) -> Character:
-    """Return ``base`` with its iris and skin tinted by a hash of ``key``.
-
-    Used by placeholder clips so every stimulus looks different at a glance.
-    """
+    """``base`` with iris and skin tinted by a hash of ``key`` (tells placeholders apart)."""
     digest = hashlib.sha256(key.encode()).digest()
     iris = (digest[0] // 2 + 40, digest[1] // 2 + 40, digest[2] // 2 + 40)
     shift = (digest[3] % 40) - 20
@@ -98,7 +88,7 @@ def tinted(base: Character, key: str) -> Character:
 
 
 def _ramp(distance: np.ndarray, px: float) -> np.ndarray:
-    """Coverage in [0, 1] from a signed distance (positive = inside) with a 1-pixel ramp."""
+    """Coverage in [0, 1] from a signed distance (positive inside), one-pixel ramp."""
     return np.clip(distance / px + 0.5, 0.0, 1.0)
 
 
@@ -106,74 +96,140 @@ def _paint(img: np.ndarray, cover: np.ndarray, colour: tuple[int, int, int]) -> 
     img += cover[..., None] * (np.asarray(colour, dtype=np.float32) - img)
 
 
-class EyeRegion:
-    """A pair of eyes with upper and lower lids, brows and the top of the nose.
+class _Grid:
+    """Pixel grid with a linear map from face units: ``col = ox + x·s``, ``row = oy − y·s``."""
 
-    Parameters
-    ----------
-    char : Character
-        Colours and proportions.
-    height, width : int
-        Frame size in pixels.
+    def __init__(self, height: int, width: int, scale: float, ox: float, oy: float) -> None:
+        self.h, self.w, self.s, self.ox, self.oy = height, width, scale, ox, oy
+        self.px = 1.0 / scale
+
+    def box(self, x0: float, x1: float, y0: float, y1: float):
+        """Slices and face-unit coordinates (X, Y) of the pixels covering a face-unit box."""
+        c0 = int(np.clip(np.floor(self.ox + x0 * self.s) - 1, 0, self.w))
+        c1 = int(np.clip(np.ceil(self.ox + x1 * self.s) + 2, 0, self.w))
+        r0 = int(np.clip(np.floor(self.oy - y1 * self.s) - 1, 0, self.h))
+        r1 = int(np.clip(np.ceil(self.oy - y0 * self.s) + 2, 0, self.h))
+        cols = (np.arange(c0, c1, dtype=np.float32) - self.ox) / self.s
+        rows = (self.oy - np.arange(r0, r1, dtype=np.float32)) / self.s
+        Y, X = np.meshgrid(rows, cols, indexing="ij")
+        return (slice(r0, r1), slice(c0, c1)), X, Y
+
+
+def draw_eye(img: np.ndarray, grid: _Grid, c: Character, cx: float, cy: float, a: float,
+             open_h: float, blink: float, lower_dy: float, lower_dx: float, nose: float) -> None:
+    """Paint one eye (lids, sclera, iris, brow) centred at (cx, cy), half-width ``a``.
+
+    ``nose`` is +1 if the nose is to the right of this eye, -1 if to the left; ``lower_dx``
+    moves the lower lid towards it. Units are the grid's face units, y up.
     """
+    sl, X, Y = grid.box(cx - a * 1.1, cx + a * 1.1, cy - open_h * 1.2, cy + open_h * 3.2)
+    sub = img[sl]
+    if sub.size == 0:
+        return
+    px = grid.px
+    u = (X - cx - nose * lower_dx * a * 0.15) / a
+    bell = np.clip(1.0 - u * u, 0.0, None)
+    lower = cy - open_h * 0.45 * bell + lower_dy * open_h * 0.25 * bell
+    upper_open = cy + open_h * bell
+    upper = upper_open + blink * (lower - upper_open)
+    inside_x = _ramp((1.0 - np.abs((X - cx) / a)) * a, px)
+    eye = _ramp(np.minimum(upper - Y, Y - lower), px) * inside_x
+    _paint(sub, eye, c.sclera)
+    r = np.hypot(X - cx, Y - (cy + open_h * 0.1))
+    _paint(sub, _ramp(open_h * 0.75 - r, px) * eye, c.iris)
+    _paint(sub, _ramp(open_h * 0.3 - r, px) * eye, (15, 12, 12))
+    # The lid skin above the margin follows it down, like the lid's blendshape.
+    lid = _ramp(np.minimum(Y - upper, (upper + open_h * 0.5) - Y), px)
+    _paint(sub, lid * inside_x, c.lid)
+    thick = px * (3.0 if c.cartoon else 1.6)
+    _paint(sub, _ramp(thick - np.abs(Y - upper), px) * inside_x, c.line)
+    _paint(sub, 0.6 * _ramp(thick * 0.5 - np.abs(Y - lower), px) * inside_x, c.line)
+    brow_y = cy + open_h * 2.3 + 0.3 * open_h * (1.0 - ((X - cx) / a) ** 2)
+    _paint(sub, _ramp(open_h * 0.16 - np.abs(Y - brow_y), px) * inside_x, c.brow)
+
+
+class EyeRegion:
+    """Both eyes with upper and lower lids and brows: the blink stimuli's view (Ch2 §2.3)."""
 
     def __init__(self, char: Character, height: int, width: int) -> None:
-        self.char, self.h, self.w = char, height, width
-        ys, xs = np.mgrid[0:height, 0:width].astype(np.float32)
-        self.y, self.x = ys / height, xs / height  # unit = frame height
-        self.px = 1.0 / height
+        self.char = char
+        self.grid = _Grid(height, width, float(height), 0.0, float(height))
         aspect = width / height
-        self.centres = (aspect * 0.5 - aspect * 0.22, aspect * 0.5 + aspect * 0.22)
-        self.cy = 0.52
+        self.centres = (aspect * 0.28, aspect * 0.72)
+        self.cy = 0.45
         self.a = char.eye_width * aspect
-        base = np.full((height, width, 3), char.skin, dtype=np.float32)
-        self._base = base
+        self._base = np.full((height, width, 3), char.skin, dtype=np.float32)
 
-    def draw(self, blink: float, lower_dy: float = 0.0, lower_dx: float = 0.0,
-             pitch_deg: float = 0.0) -> np.ndarray:
-        """Draw one frame.
-
-        Parameters
-        ----------
-        blink : float
-            Upper-lid blendshape weight, 0 = open, 1 = closed (values above 1 squeeze).
-        lower_dy, lower_dx : float
-            Lower-lid displacement as a fraction of the eye opening (up is positive) and of the
-            eye half-width (towards the nose is positive).
-        pitch_deg : float
-            Head pitch; shifts the region vertically (a small-angle projection).
-
-        Returns
-        -------
-        numpy.ndarray
-            ``uint8`` RGB image, shape ``(height, width, 3)``.
-        """
-        c = self.char
+    def draw(self, blink: float, lower_dy: float = 0.0, lower_dx: float = 0.0) -> np.ndarray:
+        """One frame: ``uint8`` RGB. ``blink`` 0 open … 1 closed; lower-lid offsets in [0, 1]."""
         img = self._base.copy()
-        shift = np.tan(np.radians(pitch_deg)) * 0.8
-        cy = self.cy + shift
-        for side, cx in enumerate(self.centres):
-            toward_nose = 1.0 if side == 0 else -1.0
-            u = (self.x - cx - toward_nose * lower_dx * self.a * 0.15) / self.a
-            bell = np.clip(1.0 - u * u, 0.0, None)
-            lower = cy + c.eye_open * 0.45 * bell - lower_dy * c.eye_open * 0.25 * bell
-            upper_open = cy - c.eye_open * bell
-            upper = upper_open + blink * (lower - upper_open)
-            inside_x = _ramp((1.0 - np.abs(u)) * self.a, self.px)
-            opening = np.minimum(self.y - upper, lower - self.y)
-            eye = _ramp(opening, self.px) * inside_x
-            _paint(img, eye, c.sclera)
-            r = np.hypot(self.x - cx, self.y - (cy - c.eye_open * 0.1))
-            _paint(img, _ramp(c.eye_open * 0.75 - r, self.px) * eye, c.iris)
-            _paint(img, _ramp(c.eye_open * 0.3 - r, self.px) * eye, (15, 12, 12))
-            # The lid skin above the margin follows the margin down, like the lid's blendshape.
-            lid = _ramp(np.minimum(upper - self.y, self.y - (upper - c.eye_open * 0.5)), self.px)
-            _paint(img, lid * inside_x, c.lid)
-            thick = self.px * (3.0 if c.cartoon else 1.6)
-            margin = _ramp(thick - np.abs(self.y - upper), self.px) * inside_x
-            _paint(img, margin, c.line)
-            lower_line = _ramp(thick * 0.5 - np.abs(self.y - lower), self.px) * inside_x
-            _paint(img, lower_line * 0.6, c.line)
-            by = cy - c.eye_open * 2.3 - 0.04 * (1.0 - ((self.x - cx) / self.a) ** 2)
-            _paint(img, _ramp(0.018 - np.abs(self.y - by), self.px) * inside_x, c.brow)
+        for cx, nose in zip(self.centres, (1.0, -1.0), strict=True):
+            draw_eye(img, self.grid, self.char, cx, self.cy, self.a, self.char.eye_open, blink,
+                     lower_dy, lower_dx, nose)
         return np.clip(img + 0.5, 0, 255).astype(np.uint8)
+
+
+class SmileFace:
+    """A frontal face drawn from the smile vertices (mm), with eyes for blinks and head pitch."""
+
+    def __init__(self, char: Character, height: int, width: int) -> None:
+        self.char = char
+        scale = height / 175.0  # the face from brow to chin fills the frame height
+        self.grid = _Grid(height, width, scale, width / 2.0, height * 0.36)
+        self.h, self.w = height, width
+        self._bg = np.full((height, width, 3), char.background, dtype=np.float32)
+
+    def _head(self, img: np.ndarray, lift: float, squash: float, chin_y: float) -> None:
+        sl, X, Y = self.grid.box(-75, 75, -140 + lift, 75 + lift)
+        yc = -15.0 * squash + lift
+        bottom = min(chin_y, -80.0) - 8.0
+        ry = np.where(Y < yc, (yc - bottom), 70.0 * squash)
+        inside = 1.0 - np.hypot(X / 62.0, (Y - yc) / ry)
+        _paint(img[sl], _ramp(inside * 60.0, self.grid.px), self.char.skin)
+        top, base = -5.0 * squash + lift, -28.0 * squash + lift
+        px = self.grid.px
+        ridge = _ramp(1.0 - np.abs(X), px) * _ramp(np.minimum(Y - base, top - Y), px)
+        _paint(img[sl], 0.5 * ridge, self.char.lid)
+        nostrils = 1.0 - np.hypot((np.abs(X) - 6.0) / 3.5, (Y - base) / 2.0)
+        _paint(img[sl], 0.6 * _ramp(nostrils * 3.0, px), self.char.line)
+
+    def draw(self, vertices: np.ndarray, blink: float = 0.0, pitch_deg: float = 0.0,
+             neutral: np.ndarray | None = None) -> np.ndarray:
+        """One frame from vertices (len(SMILE_VERTICES) × 3, mm) in :data:`SMILE_VERTICES` order.
+
+        ``neutral`` (same shape) sets how far the cheeks have risen, for their shading.
+        """
+        c, v = self.char, np.asarray(vertices, dtype=float)
+        theta = np.radians(pitch_deg)
+        lift, squash = 60.0 * np.sin(theta), np.cos(theta)
+        y = lambda value: value * squash + lift  # noqa: E731 - projection of a face-unit y
+        img = self._bg.copy()
+        self._head(img, lift, squash, y(v[6, 1]))
+        for cx, nose in ((-30.0, 1.0), (30.0, -1.0)):
+            draw_eye(img, self.grid, c, cx, y(0.0), 17.0, 8.0 * squash, blink, 0.0, 0.0, nose)
+        rise = 0.0 if neutral is None else float(np.mean(v[4:6, 1] - neutral[4:6, 1]))
+        for k in (4, 5):
+            cx, cy = v[k, 0], y(v[k, 1])
+            sl, X, Y = self.grid.box(cx - 16, cx + 16, cy - 10, cy + 10)
+            blob = 1.0 - np.hypot((X - cx) / 15.0, (Y - cy) / 9.0)
+            _paint(img[sl], np.clip(blob, 0, 1) * min(0.25 + 0.1 * max(rise, 0.0), 0.9), c.cheek)
+        self._mouth(img, v, y)
+        return np.clip(img + 0.5, 0, 255).astype(np.uint8)
+
+    def _mouth(self, img: np.ndarray, v: np.ndarray, y) -> None:
+        (xr, yr), (xl, yl) = (v[0, 0], y(v[0, 1])), (v[1, 0], y(v[1, 1]))
+        yu, yd = y(v[2, 1]), y(v[3, 1])
+        sl, X, Y = self.grid.box(xr - 3, xl + 3, min(yd, yr, yl) - 5, max(yu, yr, yl) + 5)
+        u = np.clip((X - xr) / max(xl - xr, 1e-6), 0.0, 1.0)
+        corner = yr + (yl - yr) * u
+        bump = 4 * u * (1 - u)
+        # Lip lines: quadratic through both corners and the lip midpoints (a parabola in u).
+        upper = corner + (yu - 0.5 * (yr + yl)) * bump
+        lower = corner + (yd - 0.5 * (yr + yl)) * bump
+        px = self.grid.px
+        inside_x = _ramp(np.minimum(X - xr, xl - X), px)
+        gap = _ramp(np.minimum(upper - Y - 1.5, Y - lower - 1.5), px) * inside_x
+        _paint(img[sl], gap, (90, 30, 35))
+        thick = 1.6 if not self.char.cartoon else 2.4
+        for line in (upper, lower):
+            _paint(img[sl], _ramp(thick - np.abs(Y - line), px) * inside_x, self.char.mouth)

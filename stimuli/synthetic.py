@@ -49,7 +49,7 @@ SMILE_FPS = 120
 # Neutral positions and peak displacement (mm; x to the viewer's right, y up, z to the camera).
 NEUTRAL = {
     "mouth_r": (-24.0, -45.0, 0.0), "mouth_l": (24.0, -45.0, 0.0),
-    "lip_upper": (0.0, -40.0, 6.0), "lip_lower": (0.0, -51.0, 6.0),
+    "lip_upper": (0.0, -42.5, 6.0), "lip_lower": (0.0, -47.5, 6.0),
     "cheek_r": (-38.0, -22.0, 0.0), "cheek_l": (38.0, -22.0, 0.0), "chin": (0.0, -80.0, 2.0),
 }
 PEAK = {
