@@ -93,7 +93,14 @@ def _ramp(distance: np.ndarray, px: float) -> np.ndarray:
 
 
 def _paint(img: np.ndarray, cover: np.ndarray, colour: tuple[int, int, int]) -> None:
-    img += cover[..., None] * (np.asarray(colour, dtype=np.float32) - img)
+    # Blend only the rows and columns the element touches: most elements are thin lines.
+    rows = np.flatnonzero(cover.any(axis=1))
+    if len(rows) == 0:
+        return
+    cols = np.flatnonzero(cover[rows[0]: rows[-1] + 1].any(axis=0))
+    r, c = slice(rows[0], rows[-1] + 1), slice(cols[0], cols[-1] + 1)
+    sub = img[r, c]
+    sub += cover[r, c, None] * (np.asarray(colour, dtype=np.float32) - sub)
 
 
 class _Grid:
@@ -109,20 +116,20 @@ class _Grid:
         c1 = int(np.clip(np.ceil(self.ox + x1 * self.s) + 2, 0, self.w))
         r0 = int(np.clip(np.floor(self.oy - y1 * self.s) - 1, 0, self.h))
         r1 = int(np.clip(np.ceil(self.oy - y0 * self.s) + 2, 0, self.h))
-        cols = (np.arange(c0, c1, dtype=np.float32) - self.ox) / self.s
-        rows = (self.oy - np.arange(r0, r1, dtype=np.float32)) / self.s
+        cols = (np.arange(c0, c1, dtype=np.float32) + 0.5 - self.ox) / self.s
+        rows = (self.oy - np.arange(r0, r1, dtype=np.float32) - 0.5) / self.s
         Y, X = np.meshgrid(rows, cols, indexing="ij")
         return (slice(r0, r1), slice(c0, c1)), X, Y
 
 
 def draw_eye(img: np.ndarray, grid: _Grid, c: Character, cx: float, cy: float, a: float,
              open_h: float, blink: float, lower_dy: float, lower_dx: float, nose: float) -> None:
-    """Paint one eye (lids, sclera, iris, brow) centred at (cx, cy), half-width ``a``.
+    """Paint one eye (lids, sclera, iris) centred at (cx, cy), half-width ``a``.
 
     ``nose`` is +1 if the nose is to the right of this eye, -1 if to the left; ``lower_dx``
     moves the lower lid towards it. Units are the grid's face units, y up.
     """
-    sl, X, Y = grid.box(cx - a * 1.1, cx + a * 1.1, cy - open_h * 1.2, cy + open_h * 3.2)
+    sl, X, Y = grid.box(cx - a * 1.1, cx + a * 1.1, cy - open_h * 1.2, cy + open_h * 1.7)
     sub = img[sl]
     if sub.size == 0:
         return
@@ -144,28 +151,43 @@ def draw_eye(img: np.ndarray, grid: _Grid, c: Character, cx: float, cy: float, a
     thick = px * (3.0 if c.cartoon else 1.6)
     _paint(sub, _ramp(thick - np.abs(Y - upper), px) * inside_x, c.line)
     _paint(sub, 0.6 * _ramp(thick * 0.5 - np.abs(Y - lower), px) * inside_x, c.line)
+
+
+def draw_brow(img: np.ndarray, grid: _Grid, c: Character, cx: float, cy: float, a: float,
+              open_h: float) -> None:
+    """Paint the brow above an eye (static, so drawn once into a face's base image)."""
+    sl, X, Y = grid.box(cx - a * 1.1, cx + a * 1.1, cy + open_h * 1.9, cy + open_h * 3.0)
     brow_y = cy + open_h * 2.3 + 0.3 * open_h * (1.0 - ((X - cx) / a) ** 2)
-    _paint(sub, _ramp(open_h * 0.16 - np.abs(Y - brow_y), px) * inside_x, c.brow)
+    inside_x = _ramp((1.0 - np.abs((X - cx) / a)) * a, grid.px)
+    _paint(img[sl], _ramp(open_h * 0.16 - np.abs(Y - brow_y), grid.px) * inside_x, c.brow)
 
 
 class EyeRegion:
-    """Both eyes with upper and lower lids and brows: the blink stimuli's view (Ch2 §2.3)."""
+    """Both eyes with upper and lower lids and brows: the blink stimuli's view (Ch2 §2.3).
+
+    The two eyes are mirror images about the frame's vertical centre line, so the left one is
+    drawn and mirrored (width must be even).
+    """
 
     def __init__(self, char: Character, height: int, width: int) -> None:
         self.char = char
         self.grid = _Grid(height, width, float(height), 0.0, float(height))
         aspect = width / height
-        self.centres = (aspect * 0.28, aspect * 0.72)
+        self.cx = aspect * 0.28
         self.cy = 0.45
         self.a = char.eye_width * aspect
-        self._base = np.full((height, width, 3), char.skin, dtype=np.float32)
+        base = np.full((height, width, 3), char.skin, dtype=np.float32)
+        draw_brow(base, self.grid, char, self.cx, self.cy, self.a, char.eye_open)
+        base[:, width - width // 2:] = base[:, : width // 2][:, ::-1]
+        self._base = base
 
     def draw(self, blink: float, lower_dy: float = 0.0, lower_dx: float = 0.0) -> np.ndarray:
         """One frame: ``uint8`` RGB. ``blink`` 0 open … 1 closed; lower-lid offsets in [0, 1]."""
         img = self._base.copy()
-        for cx, nose in zip(self.centres, (1.0, -1.0), strict=True):
-            draw_eye(img, self.grid, self.char, cx, self.cy, self.a, self.char.eye_open, blink,
-                     lower_dy, lower_dx, nose)
+        draw_eye(img, self.grid, self.char, self.cx, self.cy, self.a, self.char.eye_open, blink,
+                 lower_dy, lower_dx, 1.0)
+        half = self.grid.w // 2
+        img[:, self.grid.w - half:] = img[:, :half][:, ::-1]
         return np.clip(img + 0.5, 0, 255).astype(np.uint8)
 
 
@@ -207,6 +229,7 @@ class SmileFace:
         self._head(img, lift, squash, y(v[6, 1]))
         for cx, nose in ((-30.0, 1.0), (30.0, -1.0)):
             draw_eye(img, self.grid, c, cx, y(0.0), 17.0, 8.0 * squash, blink, 0.0, 0.0, nose)
+            draw_brow(img, self.grid, c, cx, y(0.0), 17.0, 8.0 * squash)
         rise = 0.0 if neutral is None else float(np.mean(v[4:6, 1] - neutral[4:6, 1]))
         for k in (4, 5):
             cx, cy = v[k, 0], y(v[k, 1])
