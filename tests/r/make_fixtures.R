@@ -205,3 +205,10 @@ pu <- read.csv(file.path(out_dir, "pingouin_mixed_unbalanced.csv"))
 analyse("pingouin_mixed_unbalanced", pu, "Scores", "Subject", within = "Time",
         between = "Group", posthoc = list(ph("Group", "~Group", "tukey", "between_lm"),
                                           ph("Time", "~Time", "holm")))
+
+# 8. Generalized eta squared with an observed (measured) factor: obk with observed = "gender"
+fit_obs <- aov_ez(id = "id", dv = "value", data = obk, within = c("phase", "hour"),
+                  between = c("treatment", "gender"), observed = "gender", type = 3,
+                  anova_table = list(correction = "none", es = "ges"))
+write_json(data.frame(effect = rownames(fit_obs$anova_table), ges = fit_obs$anova_table$ges),
+           file.path(out_dir, "obk_observed_gender.json"), digits = NA, pretty = TRUE)

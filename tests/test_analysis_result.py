@@ -1,0 +1,142 @@
+"""analyze()'s JSON contract, the text and HTML renderings and analysis.cli."""
+
+import argparse
+import base64
+import json
+import re
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from analysis import apa, cli
+from analysis.report import to_html
+from analysis.result import analyze, to_text
+
+FIXTURES = Path(__file__).parent / "fixtures" / "analysis"
+CONTRACT = {  # issue 3, "The JSON keys are a stable contract"
+    "anova": {"effect", "df1", "df2", "mse", "F", "p", "ges", "pes", "eps_gg", "eps_hf",
+              "p_gg", "p_hf"},
+    "sphericity": {"effect", "W", "p"},
+    "multivariate": {"effect", "test", "statistic", "F", "df1", "df2", "p"},
+    "posthoc": {"effect", "contrast", "estimate", "se", "df", "t", "p", "p_adj", "adjust"},
+}
+
+
+@pytest.fixture(scope="module")
+def obk_result():
+    data = pd.read_csv(FIXTURES / "obk.csv")
+    return analyze(data, "value", "id", ["phase", "hour"], ["treatment", "gender"],
+                   posthoc=["treatment", "phase:hour"], adjust="holm", simple="phase")
+
+
+def test_json_contract_keys_and_no_nan(obk_result):
+    text = json.dumps(obk_result, allow_nan=False)  # raises on NaN / inf
+    back = json.loads(text)
+    for key in ["anova", "sphericity", "multivariate", "posthoc", "descriptives", "excluded"]:
+        assert isinstance(back[key], list), key
+    for key, keys in CONTRACT.items():
+        assert back[key], key
+        for row in back[key]:
+            assert keys <= set(row), (key, keys - set(row))
+    assert set(back["anova"][0]) == CONTRACT["anova"]  # nothing renamed or dropped
+
+
+def test_json_effect_names_and_nulls(obk_result):
+    effects = [r["effect"] for r in obk_result["anova"]]
+    assert "treatment:gender:phase:hour" in effects
+    between = next(r for r in obk_result["anova"] if r["effect"] == "treatment")
+    assert between["eps_gg"] is None and between["p_gg"] is None  # undefined -> null
+    assert isinstance(between["df1"], int)
+
+
+def test_json_values_are_the_anova_values(obk_result):
+    ref = json.loads((FIXTURES / "obk.json").read_text())["anova"]  # afex / car
+    mine = {r["effect"]: r for r in obk_result["anova"]}
+    for row in ref:
+        assert mine[row["effect"]]["F"] == pytest.approx(row["F"], rel=1e-6)
+        assert mine[row["effect"]]["mse"] == pytest.approx(row["MSE"], rel=1e-6)
+
+
+def test_exclusions_report_is_listed_with_dropped_participants():
+    data = pd.read_csv(FIXTURES / "md_12_1.csv")
+    data = data[~((data.id == 2) & (data.angle == "deg8"))]
+    with pytest.warns(UserWarning, match="dropped 1"):
+        res = analyze(data, "rt", "id", ["angle", "noise"],
+                      exclusions_report=[{"participant": 99, "reason": "failed attention check"}])
+    assert [e["participant"] for e in res["excluded"]] == [99, 2]
+    assert res["meta"]["n_participants"] == 9
+
+
+def test_text_report_has_apa_lines(obk_result):
+    text = to_text(obk_result)
+    assert "phase: F(2, 20) = 16.13, p < .001" in text
+    assert "Greenhouse-Geisser: F(1.60, 15.99) = 16.13" in text  # afex prints 1.60, 15.99
+    assert "Pairwise comparisons" in text
+
+
+def test_apa_formatting():
+    row = {"df1": 4, "df2": 39, "F": 11.523, "p": 0.0000042, "ges": 0.1234,
+           "eps_gg": 0.5, "p_gg": 0.0004}
+    assert apa.anova_line(row) == "F(4, 39) = 11.52, p < .001, η²G = .12"
+    assert apa.anova_line(row, "gg") == "F(2, 19.50) = 11.52, p < .001, η²G = .12"
+    assert apa.fmt_p(0.0342) == "p = .034"
+    assert apa.fmt_prop(-0.5) == "-.50"
+    assert apa.fmt_p(None) == "p = n/a"
+
+
+def test_html_report_is_self_contained(obk_result):
+    page = to_html(obk_result)
+    assert page.startswith("<!doctype html>")
+    assert not re.search(r"(src|href)=\"(?!data:)", page)  # nothing fetched from outside
+    images = re.findall(r"data:image/png;base64,([A-Za-z0-9+/=]+)", page)
+    assert len(images) >= 5
+    assert base64.b64decode(images[0])[:8] == b"\x89PNG\r\n\x1a\n"
+    assert "F(1.60, 15.99) = 16.13, p &lt; .001, η²G = .22" in page
+    assert "Holm-adjusted" in page  # the post-hoc note names the method used
+
+
+def parse(argv):
+    parser = argparse.ArgumentParser()
+    cli.add_arguments(parser)
+    return parser.parse_args(argv)
+
+
+def test_cli_json_to_file(tmp_path, capsys):
+    out = tmp_path / "res.json"
+    code = cli.run(parse(["--data", str(FIXTURES / "md_12_1.csv"), "--dv", "rt", "--subject",
+                          "id", "--within", "angle,noise", "--posthoc", "angle",
+                          "--adjust", "tukey", "--format", "json", "-o", str(out)]))
+    assert code == 0
+    res = json.loads(out.read_text())
+    assert [r["effect"] for r in res["anova"]] == ["angle", "noise", "angle:noise"]
+    assert {r["adjust"] for r in res["posthoc"]} == {"tukey"}
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--within", "angle,tilt"], "`within` factor 'tilt' is not a column"),
+    (["--within", "angle", "--dv", "latency"], "`dv` column 'latency'"),
+    (["--within", "angle", "--posthoc", "noize"], "`effect` factor 'noize'"),
+])
+def test_cli_bad_names_give_one_line_error_and_code_2(argv, message, capsys):
+    code = cli.run(parse(["--data", str(FIXTURES / "md_12_1.csv"), "--dv", "rt",
+                          "--subject", "id", *argv]))
+    err = capsys.readouterr().err
+    assert code == 2
+    assert message in err and "Traceback" not in err
+
+
+def test_cli_missing_file(capsys, tmp_path):
+    assert cli.run(parse(["--data", str(tmp_path / "none.csv")])) == 2
+    assert "not found" in capsys.readouterr().err
+
+
+def test_run_on_frame_with_default_column_names(capsys):
+    rng = np.random.default_rng(0)
+    frame = pd.DataFrame([(p, a, rng.normal()) for p in range(6) for a in ["x", "y"]],
+                         columns=["participant", "A", "response"])
+    args = argparse.Namespace(dv="response", subject="participant", within="A", between="",
+                              format="text", output=None, progress=False)
+    assert cli.run_on_frame(frame, args) == 0
+    assert "A: F(1, 5) = " in capsys.readouterr().out
