@@ -260,7 +260,10 @@ def blink_curve(profile: str, *, duration_frames: int | None = None,
     else:
         make = linear_profile if kind in ("SL", "AL") else ease_profile
         w = make(n_hi, apex=apex_hi) * float(np.max(body))  # NC keeps the model's amplitude
-    w[0] = w[-1] = 0.0  # the blink starts and ends exactly at its open keys
+    # The blink starts and ends exactly at its open keys; a generated profile may dip a little
+    # below 0 (eye wider than at rest) which the two-blendshape rig cannot show, so clip it.
+    w = np.clip(w, 0.0, None)
+    w[0] = w[-1] = 0.0
     return normalise(w, amplitude)
 
 

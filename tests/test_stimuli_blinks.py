@@ -1,0 +1,121 @@
+"""Blink segmentation (Ch2 §2.2.3), FC/NC, 300 fps → 30 fps rendering, exact blink durations."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from stimuli.blinks import (
+    DURATIONS,
+    PROFILES,
+    Blink,
+    blink_curve,
+    closure,
+    downsample,
+    find_blinks,
+    normalise,
+)
+from stimuli.recordings import blink_data
+from stimuli.synthetic import EYELID_FPS, eyelid_signal
+
+
+def _planted(seed: int) -> tuple[np.ndarray, list[Blink]]:
+    """Blinks whose both phases meet the open level with a finite slope (well-defined ends)."""
+    rng = np.random.default_rng(seed)
+    n = 60 * EYELID_FPS
+    w = np.zeros(n)
+    planted = []
+    start = 600
+    while start + 800 < n:
+        c, o = int(rng.integers(18, 32)), int(rng.integers(45, 90))
+        u1, u2 = np.linspace(0, 1, c + 1), np.linspace(0, 1, o + 1)[1:]
+        w[start: start + c + o + 1] = rng.uniform(0.85, 1) * np.r_[np.sin(np.pi / 2 * u1),
+                                                                  np.cos(np.pi / 2 * u2)]
+        planted.append(Blink(start, start + c, start + c + o))
+        start += c + o + int(rng.integers(500, 1500))
+    return 30 * (1 - w) + rng.normal(0, 0.1, n), planted
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_segmentation_finds_planted_blinks_within_two_frames(seed: int) -> None:
+    # "Within ±2 frames" at the 30 fps the blinks are shown at, i.e. ±20 frames of the 300 fps
+    # signal. The zero-phase 10-frame filter smears the signal by up to 9 frames, and the
+    # measured error is at most 5 frames at 300 fps (half a frame at 30 fps): assert that too.
+    distance, planted = _planted(seed)
+    found = find_blinks(distance)
+    assert len(found) == len(planted) >= 10
+    for p, f in zip(planted, found, strict=True):
+        for got, want in ((f.start, p.start), (f.minimum, p.minimum), (f.end, p.end)):
+            assert abs(got - want) / 10 <= 2, (p, f)
+            assert abs(got - want) <= 5, (p, f)
+
+
+def test_segmentation_on_asymptotic_openings() -> None:
+    # The synthetic recordings open asymptotically: start and minimum are within 5 frames at
+    # 300 fps; the end is where the lid stops moving (gradient < 0.1), in the opening's last half.
+    distance, planted = eyelid_signal(np.random.default_rng(5), seconds=120)
+    found = find_blinks(distance)
+    assert len(found) == len(planted)
+    for p, f in zip(planted, found, strict=True):
+        assert abs(f.start - p.start) <= 5 and abs(f.minimum - p.minimum) <= 5
+        assert p.minimum + 0.5 * p.opening <= f.end <= p.end + 2
+
+
+def test_no_blinks_in_an_open_eye_and_threshold_matters() -> None:
+    rng = np.random.default_rng(0)
+    assert find_blinks(30 + rng.normal(0, 0.1, 6000)) == []
+    distance, planted = _planted(3)
+    # A threshold no gradient can meet finds no start or end, hence no blinks.
+    assert find_blinks(distance, gradient_threshold=0.0) == []
+
+
+def test_fc_and_nc_normalisation() -> None:
+    distance, planted = _planted(4)
+    b = find_blinks(distance)[0]
+    nc, fc = closure(distance, b, "NC"), closure(distance, b, "FC")
+    assert fc.max() == pytest.approx(1.0)
+    assert 0.8 < nc.max() < 1.0 and np.allclose(fc, nc / nc.max())
+    with pytest.raises(ValueError, match="amplitude"):
+        normalise(nc, "XX")  # type: ignore[arg-type]
+
+
+def test_downsample_blur_and_no_blur() -> None:
+    hi = np.arange(101, dtype=float)
+    assert downsample(hi, 10, blur=False).tolist() == list(range(0, 101, 10))
+    blurred = downsample(hi, 10, blur=True)
+    assert blurred[5] == pytest.approx(np.mean(np.arange(45, 55)))  # frames −5 … +4
+    assert blurred[0] == pytest.approx(np.mean([0] * 5 + list(range(5))))
+
+
+@pytest.mark.parametrize("profile", [p for p in PROFILES if p != "real"])
+@pytest.mark.parametrize("n", DURATIONS)
+def test_blink_lasts_exactly_its_duration(profile: str, n: int) -> None:
+    model, real = blink_data()
+    hi = blink_curve(profile, duration_frames=n, model=model, real=list(real), exemplar=2)
+    assert len(hi) == 10 * (n - 1) + 1
+    point = downsample(hi, 10, blur=False)
+    assert len(point) == n and point[0] == 0 and point[-1] == 0
+    assert np.all(point[1:-1] > 0)
+    assert point.max() == pytest.approx(1.0)  # FC, closed frame on the 30 fps grid
+    apex = int(np.argmax(point))
+    if profile.startswith("SL"):
+        assert apex == (n - 1) // 2
+    else:
+        assert apex < (n - 1) / 2  # closing shorter than opening
+    # With blur, the shutter of the two key frames may catch the first / last moments of motion;
+    # padding with open frames shows the blink never leaks further.
+    padded = np.r_[np.zeros(50), hi, np.zeros(50)]
+    moving = np.flatnonzero(downsample(padded, 10, blur=True) > 1e-9)
+    assert moving[0] >= 5 and moving[-1] <= 5 + n - 1 and len(moving) >= n - 2
+
+
+def test_nc_model_blinks_keep_their_amplitude_and_exemplars_differ() -> None:
+    model, real = blink_data()
+    nc = [blink_curve("model", duration_frames=9, amplitude="NC", exemplar=e, model=model,
+                      real=list(real)).max() for e in range(1, 11)]
+    assert min(nc) < 0.999 and max(nc) <= 1.0 + model.tolerance
+    a = blink_curve("model", duration_frames=9, exemplar=1, model=model, real=list(real))
+    b = blink_curve("model", duration_frames=9, exemplar=2, model=model, real=list(real))
+    assert not np.allclose(a, b)
+    with pytest.raises(ValueError, match="profile"):
+        blink_curve("cubic", model=model, real=list(real))
