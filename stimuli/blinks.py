@@ -18,8 +18,9 @@ it lies below ``(1 - min_depth) × baseline`` (default: at least half closed), a
 candidates keep the deepest one. The 0.1 threshold is in distance units per frame of the signal,
 as in the thesis (its signal was in image pixels at 300 fps): rescale it for other units.
 
-Normalisation (Ch2 §2.3.1): closure ``w = 1 - d / d_open`` with ``d_open`` the mean distance at
-the blink's start and end; naturally closed (NC) keeps ``w`` (a blink that does not reach zero
+Normalisation (Ch2 §2.3.1): closure ``w = 1 - d / d_open`` with ``d_open`` the open distance,
+interpolated linearly from the blink's start to its end (so ``w`` is 0 at both ends even when the
+open level drifts); naturally closed (NC) keeps ``w`` (a blink that does not reach zero
 distance does not reach 1), fully closed (FC) divides by its maximum so the eye closes fully.
 
 Rendering (Ch2 §2.3.1): curves are made at 300 fps and brought to 30 fps either with motion blur
@@ -162,7 +163,7 @@ def closure(distance: np.ndarray, blink: Blink, amplitude: Amplitude = "NC") -> 
         Naming ``amplitude`` if it is not ``"FC"`` or ``"NC"``.
     """
     segment = np.asarray(distance, dtype=float)[blink.start: blink.end + 1]
-    d_open = 0.5 * (segment[0] + segment[-1])
+    d_open = np.linspace(segment[0], segment[-1], len(segment))
     w = 1.0 - segment / d_open
     return normalise(w, amplitude)
 

@@ -107,3 +107,13 @@ def test_every_experiment_list_renders(tmp_path: Path, csv_path: Path) -> None:
              for r in (rows[0], rows[-1])]
     manifest = build_clips(specs, tmp_path, width=64, height=48, progress=False)
     assert len(_rows(manifest)) == 2
+
+
+def test_plot_families_writes_the_figures(tmp_path: Path) -> None:
+    from stimuli.plot import plot_families
+
+    paths = plot_families(tmp_path / "figs")
+    assert [p.name for p in paths] == ["blink-profiles.png", "blink-durations.png",
+                                       "smile-profiles.png", "smile-model-samples.png"]
+    for p in paths:
+        assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and p.stat().st_size > 10_000
