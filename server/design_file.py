@@ -108,7 +108,11 @@ def _read_yaml(text: str, positions: Positions) -> tuple[object, list[Problem]]:
         where = (
             Position(positions.file, mark.line + 1, mark.column + 1) if mark else positions.find(())
         )
-        message = " ".join(part for part in (error.context, error.problem) if part)
+        context = error.context
+        if context and error.context_mark and error.context_mark is not mark:
+            started = error.context_mark
+            context += f" (started at line {started.line + 1}, column {started.column + 1})"
+        message = ", ".join(part for part in (context, error.problem) if part)
         return None, [Problem(where, f"YAML syntax: {message}")]
     except yaml.YAMLError as error:
         return None, [Problem(positions.find(()), f"YAML: {error}")]

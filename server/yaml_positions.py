@@ -41,6 +41,13 @@ class Positions:
         Parts of `loc` the document does not have (a pydantic union tag, a missing key) are skipped,
         so a missing field points at the mapping that lacks it.
         """
+        return self.values.get(self._resolve(loc), Position(self.file, 1, 1))
+
+    def key(self, loc: Path_) -> Position:
+        """The position of the key of `loc` (for an unknown key), else of its value."""
+        return self.keys.get(self._resolve(loc)) or self.find(loc)
+
+    def _resolve(self, loc: Path_) -> Path_:
         best: Path_ = ()
         for part in loc:
             candidate = (*best, part)
@@ -48,10 +55,7 @@ class Positions:
                 best = candidate
             elif isinstance(part, str) and part.isdigit() and (*best, int(part)) in self.values:
                 best = (*best, int(part))
-        return self.values.get(best, Position(self.file, 1, 1))
-
-    def key(self, loc: Path_) -> Position:
-        return self.keys.get(loc) or self.find(loc)
+        return best
 
 
 def scan(

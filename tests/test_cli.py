@@ -1,0 +1,108 @@
+"""The `perceptlab` command as a user runs it: validate, schema, schedule, stimuli build, db."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+THESIS = [
+    "blink-closure",
+    "blink-profiles",
+    "blink-lower-lid",
+    "smile-video-pretest",
+    "smile-linearity-head",
+    "smile-linearity-nohead",
+    "smile-model",
+    "smile-model-characters",
+]
+
+
+def perceptlab(*args: str, env: dict | None = None) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, "-m", "server.cli", *args],
+        cwd=ROOT,
+        env=env,
+        capture_output=True,
+        text=True,
+        check=False,
+        timeout=900,
+    )
+
+
+def test_the_eight_thesis_designs_build_their_clips_and_validate():
+    files = [f"experiments/{name}.yaml" for name in THESIS]
+    built = perceptlab("stimuli", "build", "--quiet", *files)
+    assert built.returncode == 0, built.stderr
+    checked = perceptlab("validate", *files)
+    assert checked.returncode == 0, checked.stderr
+    assert checked.stdout.count(": ok (") == 8
+
+
+def test_validate_prints_every_problem_located_and_exits_1(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("slug: Bad Slug\ntitle: x\nscale: {type: likert, points: 12}\nstimuli: []\n")
+    result = perceptlab("validate", "--no-files", str(bad))
+    assert result.returncode == 1
+    lines = result.stderr.strip().splitlines()
+    assert any(line.startswith(f"{bad}:1:7: slug:") for line in lines)
+    assert any(line.startswith(f"{bad}:3:31: scale.points:") for line in lines)
+    assert "Traceback" not in result.stderr
+
+
+def test_validate_a_missing_file_is_an_error_not_a_traceback(tmp_path):
+    result = perceptlab("validate", str(tmp_path / "nope.yaml"))
+    assert result.returncode == 1 and "No such file" in result.stderr
+    assert "Traceback" not in result.stderr
+
+
+def test_schema_is_a_json_schema_of_the_design():
+    result = perceptlab("schema")
+    schema = json.loads(result.stdout)
+    assert schema["$schema"].endswith("2020-12/schema")
+    assert {"slug", "title", "scale", "factors", "stimuli", "blocks"} <= set(schema["properties"])
+    assert set(schema["required"]) == {"slug", "title", "scale"}
+
+
+def test_schedule_prints_the_documented_json():
+    result = perceptlab(
+        "schedule",
+        "experiments/smile-model-characters.yaml",
+        "--participants",
+        "3",
+        "--seed",
+        "9",
+        "--format",
+        "json",
+    )
+    assert result.returncode == 0, result.stderr
+    participants = json.loads(result.stdout)["participants"]
+    assert [p["participant"] for p in participants] == [1, 2, 3]
+    assert [p["between"]["character"] for p in participants] == ["SD", "KB", "CP"]
+    trial = participants[0]["trials"][0]
+    assert set(trial) == {"index", "block", "stimulus", "levels", "practice"}
+    again = json.loads(
+        perceptlab(
+            "schedule",
+            "experiments/smile-model-characters.yaml",
+            "--participants",
+            "3",
+            "--seed",
+            "9",
+        ).stdout
+    )
+    assert again["participants"] == participants
+
+
+def test_db_upgrade_reads_database_url_and_serve_refuses_an_old_database(tmp_path):
+    import os
+
+    url = f"sqlite:///{tmp_path / 'x.db'}"
+    env = {**os.environ, "DATABASE_URL": url}
+    serve = perceptlab("serve", "--port", "1", env=env)
+    assert serve.returncode == 1 and "run 'perceptlab db upgrade' first" in serve.stderr
+    upgraded = perceptlab("db", "upgrade", env=env)
+    assert upgraded.returncode == 0 and url in upgraded.stdout
+    assert (tmp_path / "x.db").exists()
