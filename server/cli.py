@@ -70,6 +70,15 @@ def _parser() -> argparse.ArgumentParser:
     build.add_argument("files", nargs="+", type=Path)
     build.add_argument("--quiet", action="store_true")
     build.set_defaults(run=_stimuli_build)
+
+    from analysis import cli as analysis_cli
+
+    analyze = commands.add_parser(
+        "analyze", help="repeated-measures ANOVA and post hoc, on a CSV or an experiment's data"
+    )
+    analyze.add_argument("slug", nargs="?", help="analyse this experiment's stored responses")
+    analysis_cli.add_arguments(analyze)
+    analyze.set_defaults(run=_analyze)
     return parser
 
 
@@ -181,6 +190,34 @@ def _stimuli_build(args: argparse.Namespace) -> int:
         )
         print(f"{file}: {len(specs)} clips, manifest {manifest}")
     return 0
+
+
+def _analyze(args: argparse.Namespace) -> int:
+    """`--data FILE.csv` analyses a file; `SLUG` the stored data, as the design's analysis says."""
+    from analysis import cli as analysis_cli
+
+    if args.slug is None:
+        return analysis_cli.run(args)
+    import pandas as pd
+
+    from server.db import make_engine, make_sessionmaker
+    from server.export import export_rows, latest_design
+
+    with make_sessionmaker(make_engine(get_settings().database_url))() as session:
+        columns, rows = export_rows(session, args.slug)
+        declared = latest_design(session, args.slug).analysis
+    if declared is not None:  # the YAML's analysis section, unless the command line says more
+        args.dv = declared.dv if args.dv == "response" else args.dv
+        args.within = args.within or ",".join(declared.within)
+        args.between = args.between or ",".join(declared.between)
+        args.posthoc = args.posthoc or list(declared.posthoc)
+        if args.adjust == "bonferroni":
+            args.adjust = declared.adjust
+    frame = pd.DataFrame(rows, columns=columns)
+    frame = frame[~frame["practice"].astype(bool)]  # practice trials are never analysed
+    if frame.empty:
+        raise ValueError(f"slug: experiment '{args.slug}' has no responses to analyse yet")
+    return analysis_cli.run_on_frame(frame, args)
 
 
 def _write(text: str, output: Path | None) -> None:

@@ -91,6 +91,19 @@ def export_rows(session: Session, slug: str) -> tuple[list[str], list[dict]]:
     return [*LEADING, *factors, *TRAILING], rows
 
 
+def latest_design(session: Session, slug: str) -> Design:
+    """The design of an experiment's newest stored version."""
+    design = session.scalar(
+        select(ExperimentVersion.design)
+        .join(Experiment, ExperimentVersion.experiment_id == Experiment.id)
+        .where(Experiment.slug == slug)
+        .order_by(ExperimentVersion.number.desc())
+    )
+    if design is None:
+        raise ValueError(f"slug: no experiment '{slug}' in the database")
+    return Design.model_validate(design)
+
+
 def _factor_names(session: Session, experiment_id: int) -> list[str]:
     names: list[str] = []
     designs = session.scalars(

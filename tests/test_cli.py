@@ -106,3 +106,51 @@ def test_db_upgrade_reads_database_url_and_serve_refuses_an_old_database(tmp_pat
     upgraded = perceptlab("db", "upgrade", env=env)
     assert upgraded.returncode == 0 and url in upgraded.stdout
     assert (tmp_path / "x.db").exists()
+
+
+def test_analyze_slug_runs_the_designs_analysis_on_stored_responses(tmp_path):
+    """Six simulated participants through the API, then `perceptlab analyze demo --format json`."""
+    import os
+    import random
+    import uuid
+
+    from fastapi.testclient import TestClient
+
+    from server.app import create_app
+    from server.config import Settings
+    from server.migrate import upgrade
+
+    url = f"sqlite:///{tmp_path / 'a.db'}"
+    upgrade(url)
+    perceptlab("stimuli", "build", "--quiet", "experiments/demo.yaml")
+    rng = random.Random(3)
+    with TestClient(
+        create_app(Settings(database_url=url, experiments_dir=ROOT / "experiments"))
+    ) as client:
+        for _ in range(6):
+            state = client.post(
+                "/api/e/demo/participants", json={"client_id": uuid.uuid4().hex}
+            ).json()
+            for trial in state["trials"]:
+                body = {
+                    "trial_index": trial["index"],
+                    "value": rng.randint(1, 7),
+                    "rt_ms": 600,
+                    "plays": 1,
+                    "idempotency_key": uuid.uuid4().hex,
+                }
+                assert client.post(
+                    f"/api/participants/{state['token']}/responses", json=body
+                ).is_success
+    result = perceptlab(
+        "analyze", "demo", "--format", "json", env={**os.environ, "DATABASE_URL": url}
+    )
+    assert result.returncode == 0, result.stderr
+    report = json.loads(result.stdout)
+    anova = {row["effect"]: row for row in report["anova"]}
+    assert set(anova) == {"profile", "duration", "profile:duration"}
+    # 6 participants, 3 profiles: F(2, 10); 2 durations: F(1, 5) (the design's analysis section).
+    assert (anova["profile"]["df1"], anova["profile"]["df2"]) == (2, 10)
+    assert (anova["duration"]["df1"], anova["duration"]["df2"]) == (1, 5)
+    assert {row["effect"] for row in report["posthoc"]} == {"profile"}
+    assert {row["adjust"] for row in report["posthoc"]} == {"bonferroni"}
