@@ -1,4 +1,4 @@
-"""The participant API on SQLite and PostgreSQL: start, resume, respond, refuse, complete, export."""
+"""The participant API on SQLite and PostgreSQL: start, resume, respond, refuse, complete."""
 
 from __future__ import annotations
 
