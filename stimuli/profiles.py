@@ -105,7 +105,7 @@ def bezier_phase(t: np.ndarray, t0: float, t1: float, v0: float, v1: float,
         x = 3 * handle * s * (1 - s) ** 2 + 3 * (1 - handle) * s**2 * (1 - s) + s**3
         below = x < u
         lo, hi = np.where(below, s, lo), np.where(below, hi, s)
-    s = 0.5 * (lo + hi)
+    s = np.where(u <= 0.0, 0.0, np.where(u >= 1.0, 1.0, 0.5 * (lo + hi)))  # exact keys
     return v0 + (v1 - v0) * (3 * s**2 - 2 * s**3)
 
 
