@@ -6,9 +6,10 @@ model named by ``make["model"]`` (see :data:`MODELS`), writes the clip, its curv
 
 Manifest columns: ``stimulus, file, curve, fps, frames, sha256, spec_hash``, then one column per
 factor (union over the specs, in first-seen order). ``spec_hash`` covers the spec, the render
-parameters and the source of the ``stimuli`` package and its data files, so a code or data change
-re-renders; a clip is skipped only when its ``spec_hash`` matches and its file still has the
-recorded sha256 and its curve CSV exists.
+parameters and the source of the ``stimuli`` package, its data files and ``analysis/timing.py``, so
+a code or data change re-renders; a clip is skipped only when its ``spec_hash`` matches, its
+file still has the recorded sha256 and its curve CSV exists. Unknown models and ``make`` keys are
+rejected before anything is rendered.
 
 Examples
 --------
@@ -32,7 +33,7 @@ from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
 
-from stimuli.clip import Clip, write_curve_csv
+from stimuli.clip import Clip, check_keys, write_curve_csv
 from stimuli.placeholder import render_placeholder
 from stimuli.video import CODECS, encode
 
@@ -66,12 +67,16 @@ class ClipSpec:
 
 def _models() -> dict[str, Model]:
     models: dict[str, Model] = {"placeholder": render_placeholder}
-    try:  # the real models live in render.py; keep the placeholder usable on its own
-        from stimuli.render import MODELS as real
-    except ImportError:
-        real = {}
-    models.update(real)
+    from stimuli.render import MODELS
+
+    models.update(MODELS)
     return models
+
+
+def _keys(model: str) -> set[str]:
+    from stimuli.render import KEYS
+
+    return KEYS.get(model, {"model"})
 
 
 @lru_cache(maxsize=1)
@@ -79,9 +84,10 @@ def _code_hash() -> str:
     """Hash of the package's source and data, so changing a model re-renders its clips."""
     root = Path(__file__).resolve().parent
     digest = hashlib.sha256()
-    for path in sorted([*root.glob("*.py"), *root.glob("data/**/*")]):
+    timing = root.parent / "analysis" / "timing.py"  # places the blinks of smile clips
+    for path in sorted([*root.glob("*.py"), *root.glob("data/**/*"), timing]):
         if path.is_file() and path.name != "build.py":
-            digest.update(path.relative_to(root).as_posix().encode())
+            digest.update(path.name.encode())
             digest.update(path.read_bytes())
     return digest.hexdigest()
 
@@ -133,6 +139,7 @@ def _validate(specs: Sequence[ClipSpec], fps: int, width: int, height: int) -> l
         if model not in models:
             raise ValueError(f"{where}: unknown make key 'model' value {model!r}; "
                              f"choose one of {sorted(models)}")
+        check_keys(spec.stimulus, spec.make, _keys(model))
         for factor in spec.levels:
             if factor in FIXED_COLUMNS:
                 raise ValueError(f"{where}: factor name {factor!r} clashes with a manifest column")

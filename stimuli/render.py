@@ -57,6 +57,7 @@ Examples
 
 from __future__ import annotations
 
+import hashlib
 from collections.abc import Callable, Mapping
 from functools import lru_cache
 
@@ -255,15 +256,17 @@ def render_smile(stimulus: str, make: Mapping[str, object], *, fps: int, width: 
     actor = str(make.get("actor", default_actor))
     seed = _int(stimulus, "seed", make.get("seed", 0))
     smile_v, v1, vp = _smile_vertices(stimulus, make, fps, actor, kind, seed)
-    lead = int(round(float(make.get("lead_ms", 500)) * fps / 1000))
-    tail = int(round(float(make.get("tail_ms", 500)) * fps / 1000))
+    lead = int(round(_int(stimulus, "lead_ms", make.get("lead_ms", 500)) * fps / 1000))
+    tail = int(round(_int(stimulus, "tail_ms", make.get("tail_ms", 500)) * fps / 1000))
     v = np.concatenate([np.repeat(smile_v[:1], lead, 0), smile_v, np.repeat(smile_v[-1:], tail, 0)])
     n = len(v)
     weight = weight_onto(v, v1, vp)
     lower = upper = np.zeros(n)
     if _flag(stimulus, "head_motion", make.get("head_motion", "with")):
+        # Seeded by the stimulus id too, so two clips never share their head-motion noise.
+        id_seed = int.from_bytes(hashlib.sha256(stimulus.encode()).digest()[:4], "little")
         lower, upper = head_motion(np.clip(weight, 0, None),
-                                   np.random.default_rng([seed, 7, len(stimulus)]))
+                                   np.random.default_rng([seed, 7, id_seed]))
     blink = np.zeros(n)
     if _flag(stimulus, "blinks", make.get("blinks", "guideline")):
         blink = _guideline_blinks(lead, lead + len(smile_v) - 1, fps, n)
@@ -291,4 +294,7 @@ def _guideline_blinks(onset: int, offset: int, fps: int, n: int) -> np.ndarray:
 MODELS: dict[str, Callable[..., Clip]] = {"blink": render_blink, "smile": render_smile}
 """Model name (``make["model"]``) → renderer."""
 
-__all__ = ["MODELS", "render_blink", "render_smile", "SMILE_VERTICES"]
+KEYS: dict[str, set[str]] = {"blink": BLINK_KEYS, "smile": SMILE_KEYS}
+"""Model name → its allowed ``make`` keys (checked before anything is rendered)."""
+
+__all__ = ["KEYS", "MODELS", "SMILE_VERTICES", "render_blink", "render_smile"]
