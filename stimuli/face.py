@@ -147,7 +147,7 @@ def draw_eye(img: np.ndarray, grid: _Grid, c: Character, cx: float, cy: float, a
     _paint(sub, _ramp(open_h * 0.3 - r, px) * eye, (15, 12, 12))
     # The lid skin above the margin follows it down, like the lid's blendshape.
     lid = _ramp(np.minimum(Y - upper, (upper + open_h * 0.5) - Y), px)
-    _paint(sub, lid * inside_x, c.lid)
+    _paint(sub, lid * inside_x * np.clip(bell * 4.0, 0.0, 1.0), c.lid)  # fades at the corners
     thick = px * (3.0 if c.cartoon else 1.6)
     _paint(sub, _ramp(thick - np.abs(Y - upper), px) * inside_x, c.line)
     _paint(sub, 0.6 * _ramp(thick * 0.5 - np.abs(Y - lower), px) * inside_x, c.line)
@@ -181,14 +181,30 @@ class EyeRegion:
         base[:, width - width // 2:] = base[:, : width // 2][:, ::-1]
         self._base = base
 
-    def draw(self, blink: float, lower_dy: float = 0.0, lower_dx: float = 0.0) -> np.ndarray:
-        """One frame: ``uint8`` RGB. ``blink`` 0 open … 1 closed; lower-lid offsets in [0, 1]."""
-        img = self._base.copy()
-        draw_eye(img, self.grid, self.char, self.cx, self.cy, self.a, self.char.eye_open, blink,
+        oh = char.eye_open
+        rows, _ = self.grid.box(0.0, 0.0, self.cy - oh * 1.2, self.cy + oh * 1.7)[0]
+        self.rows = rows
+        """Frame rows the eyes can change; everything else is the static base."""
+        self.base_u8 = np.clip(base + 0.5, 0, 255).astype(np.uint8)
+
+    def draw_strip(self, blink: float, lower_dy: float = 0.0,
+                   lower_dx: float = 0.0) -> np.ndarray:
+        """The rows :attr:`rows` of a frame as float32 RGB (the only part a blink changes)."""
+        strip = self._base[self.rows].copy()
+        grid = _Grid(strip.shape[0], self.grid.w, self.grid.s, self.grid.ox,
+                     self.grid.oy - self.rows.start)
+        draw_eye(strip, grid, self.char, self.cx, self.cy, self.a, self.char.eye_open, blink,
                  lower_dy, lower_dx, 1.0)
         half = self.grid.w // 2
-        img[:, self.grid.w - half:] = img[:, :half][:, ::-1]
-        return np.clip(img + 0.5, 0, 255).astype(np.uint8)
+        strip[:, self.grid.w - half:] = strip[:, :half][:, ::-1]
+        return strip
+
+    def draw(self, blink: float, lower_dy: float = 0.0, lower_dx: float = 0.0) -> np.ndarray:
+        """One frame: ``uint8`` RGB. ``blink`` 0 open … 1 closed; lower-lid offsets in [0, 1]."""
+        img = self.base_u8.copy()
+        strip = self.draw_strip(blink, lower_dy, lower_dx)
+        img[self.rows] = np.clip(strip + 0.5, 0, 255).astype(np.uint8)
+        return img
 
 
 class SmileFace:

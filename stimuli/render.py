@@ -162,27 +162,28 @@ def render_blink(stimulus: str, make: Mapping[str, object], *, fps: int, width: 
 
 def _blink_frames(face: EyeRegion, w: np.ndarray, dy: np.ndarray, dx: np.ndarray,
                   blur: bool) -> np.ndarray:
+    """Frames at the clip rate: sub-frames drawn once per distinct value, averaged if blurred.
+
+    Only the rows the eyes occupy change, so only those are drawn and averaged.
+    """
     cache: dict[tuple[float, float, float], np.ndarray] = {}
 
-    def image(i: int) -> np.ndarray:
+    def strip(i: int) -> np.ndarray:
         key = (round(float(w[i]), 5), round(float(dy[i]), 5), round(float(dx[i]), 5))
         if key not in cache:
-            cache[key] = face.draw(*key)
+            cache[key] = face.draw_strip(*key)
         return cache[key]
 
     n_out = (len(w) - 1) // FACTOR + 1
-    frames = np.empty((n_out, face.grid.h, face.grid.w, 3), dtype=np.uint8)
+    frames = np.repeat(face.base_u8[None], n_out, axis=0)
     offsets = np.arange(FACTOR) - FACTOR // 2
     for k in range(n_out):
-        if not blur:
-            frames[k] = image(k * FACTOR)
-            continue
-        idx = np.clip(k * FACTOR + offsets, 0, len(w) - 1)
-        if np.ptp(w[idx]) == 0 and np.ptp(dy[idx]) == 0 and np.ptp(dx[idx]) == 0:
-            frames[k] = image(int(idx[0]))
-        else:
-            mean = np.mean([image(int(i)).astype(np.float32) for i in idx], axis=0)
-            frames[k] = np.clip(mean + 0.5, 0, 255).astype(np.uint8)
+        idx = [k * FACTOR] if not blur else np.clip(k * FACTOR + offsets, 0, len(w) - 1)
+        distinct = {int(i) for i in idx} if blur else {int(idx[0])}
+        values = {(w[i], dy[i], dx[i]) for i in distinct}
+        mean = strip(int(idx[0])) if len(values) == 1 else np.mean([strip(int(i)) for i in idx],
+                                                                   axis=0)
+        frames[k, face.rows] = np.clip(mean + 0.5, 0, 255).astype(np.uint8)
     return frames
 
 
