@@ -108,13 +108,22 @@ def _check_columns(data: pd.DataFrame, dv: str, subject: str, within: list, betw
         raise ValueError(f"columns used twice among dv, subject, within and between: {dupes}")
     if not pd.api.types.is_numeric_dtype(data[dv]):
         raise ValueError(f"`dv` column {dv!r} must be numeric")
-    for col in [subject, *within, *between]:
-        if data[col].isna().any():
-            raise ValueError(f"column {col!r} has missing values")
 
 
-def _codes(column: pd.Series, levels: list) -> np.ndarray:
-    return pd.Categorical(column, categories=levels).codes.astype(np.int64)
+def factorize(column: pd.Series) -> tuple[np.ndarray, list]:
+    """Integer codes and levels, in the order of :func:`level_order` (one hashing pass)."""
+    if isinstance(column.dtype, pd.CategoricalDtype):
+        column = column.cat.remove_unused_categories()
+        codes, levels = column.cat.codes.to_numpy(np.int64), list(column.cat.categories)
+    else:
+        codes, uniques = pd.factorize(column)
+        levels = sorted(uniques.tolist())
+        rank = {v: i for i, v in enumerate(levels)}
+        codes = np.array([rank[u] for u in uniques.tolist()], dtype=np.int64)[codes] \
+            if (codes >= 0).all() else codes
+    if (codes < 0).any():
+        raise ValueError(f"column {column.name!r} has missing values")
+    return codes.astype(np.int64, copy=False), levels
 
 
 def _between_codes(subj: np.ndarray, n: int, codes: list[np.ndarray], names: list[str]):
@@ -137,26 +146,28 @@ def build_design(data, dv, subject, within=None, between=None, warn=True) -> Des
     """
     within, between = as_list(within, "within"), as_list(between, "between")
     _check_columns(data, dv, subject, within, between)
-    data = data[~data[dv].isna()]
+    missing = data[dv].isna().to_numpy()
+    if missing.any():
+        data = data[~missing]
     if data.empty:
         raise ValueError(f"`dv` column {dv!r} has no non-missing values")
-    wlev = {f: level_order(data[f]) for f in within}
-    blev = {f: level_order(data[f]) for f in between}
+    coded = {f: factorize(data[f]) for f in [subject, *within, *between]}
+    wlev = {f: coded[f][1] for f in within}
+    blev = {f: coded[f][1] for f in between}
     for f, lev in {**wlev, **blev}.items():
         if len(lev) < 2:
             raise ValueError(f"factor {f!r} needs at least two levels, has {lev}")
-    subj_levels = level_order(data[subject])
-    subj = _codes(data[subject], subj_levels)
+    subj, subj_levels = coded[subject]
     shape = tuple(len(wlev[f]) for f in within)
     n_cells = int(np.prod(shape)) if within else 1
-    cell = (np.ravel_multi_index([_codes(data[f], wlev[f]) for f in within], shape)
+    cell = (np.ravel_multi_index([coded[f][0] for f in within], shape)
             if within else np.zeros(len(data), dtype=np.int64))
     n = len(subj_levels)
     flat = subj * n_cells + cell
     values = data[dv].to_numpy(dtype=float)
     counts = np.bincount(flat, minlength=n * n_cells).reshape(n, n_cells)
     sums = np.bincount(flat, weights=values, minlength=n * n_cells).reshape(n, n_cells)
-    bcodes = _between_codes(subj, n, [_codes(data[f], blev[f]) for f in between], between)
+    bcodes = _between_codes(subj, n, [coded[f][0] for f in between], between)
     keep = (counts > 0).all(axis=1)
     excluded = _exclusions(np.asarray(subj_levels, dtype=object), counts, keep, within, wlev)
     if excluded and warn:

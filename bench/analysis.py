@@ -1,0 +1,112 @@
+"""Benchmark: full rm_anova against statsmodels' AnovaRM on a 2 x 2 x 2 x 2 within design.
+
+    .venv/bin/python bench/analysis.py [--participants 10000] [--trials 20] [--repeats 5]
+
+Both run in this process on the same trial-level data (AnovaRM with
+``aggregate_func="mean"``, which gives only the uncorrected F tests; rm_anova also
+computes the epsilons, Mauchly's tests and the multivariate tests). AnovaRM fits an OLS
+with a dense participant x within-effect dummy matrix of about 15 N columns by 16 N rows,
+so beyond a few hundred participants it needs more memory than a machine has: it is then
+timed at the largest size that fits (--anovarm-max-gb) and the skip is printed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from statsmodels.stats.anova import AnovaRM  # noqa: E402
+
+from analysis.anova import rm_anova  # noqa: E402
+
+FACTORS = ["A", "B", "D", "E"]  # "C" is reserved by patsy, which AnovaRM uses
+
+
+def simulate(participants: int, trials: int, seed: int = 0) -> pd.DataFrame:
+    rng = np.random.default_rng(seed)
+    cells = np.array(np.meshgrid(*[[0, 1]] * 4, indexing="ij")).reshape(4, -1).T
+    n_rows = participants * len(cells) * trials
+    pid = np.repeat(np.arange(participants), len(cells) * trials)
+    cell = np.tile(np.repeat(np.arange(len(cells)), trials), participants)
+    response = (rng.normal(0, 1, participants)[pid] + 0.2 * cells[cell, 0]
+                + 0.1 * cells[cell, 1] * cells[cell, 2] + rng.normal(0, 1, n_rows))
+    frame = pd.DataFrame({"participant": pid, "response": response})
+    for j, name in enumerate(FACTORS):
+        frame[name] = np.where(cells[cell, j] == 1, f"{name.lower()}2", f"{name.lower()}1")
+    return frame
+
+
+def median_time(fn, repeats: int) -> float:
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - start)
+    return statistics.median(times)
+
+
+def anovarm_gb(participants: int) -> float:
+    """Memory of AnovaRM's dense design matrix (16 N rows x about 15 N + 1 columns)."""
+    return 16 * participants * (15 * participants + 1) * 8 / 1e9
+
+
+def run_rm_anova(data):
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # a dropped participant would be a benchmark bug
+        return rm_anova(data, "response", "participant", within=FACTORS)
+
+
+def run_anovarm(data):
+    return AnovaRM(data, "response", "participant", within=FACTORS,
+                   aggregate_func="mean").fit()
+
+
+def compare(participants: int, trials: int, repeats: int) -> tuple[float, float]:
+    data = simulate(participants, trials)
+    ours = median_time(lambda: run_rm_anova(data), repeats)
+    theirs = median_time(lambda: run_anovarm(data), max(1, repeats // 2))
+    mine = run_rm_anova(data).anova.set_index("effect")["F"]
+    ref = run_anovarm(data).anova_table["F Value"]
+    assert np.allclose(mine[ref.index], ref, rtol=1e-8), "the two F tables disagree"
+    return ours, theirs
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--participants", type=int, default=10_000)
+    parser.add_argument("--trials", type=int, default=20, help="trials per participant x cell")
+    parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--anovarm-max-gb", type=float, default=2.0)
+    parser.add_argument("--anovarm-sizes", default="25,50,100",
+                        help="participant counts to time AnovaRM at when N does not fit "
+                             "(its time grows about as N^3: 255 participants took minutes)")
+    args = parser.parse_args(argv)
+    n, trials = args.participants, args.trials
+    print(f"2x2x2x2 within, {trials} trials per cell; medians of {args.repeats} runs")
+    if anovarm_gb(n) <= args.anovarm_max_gb:
+        ours, theirs = compare(n, trials, args.repeats)
+        print(f"N={n}: rm_anova (full) {ours:.3f} s, AnovaRM {theirs:.3f} s, "
+              f"ratio AnovaRM / rm_anova = {theirs / ours:.1f}")
+        return 0
+    data = simulate(n, trials)
+    ours = median_time(lambda: run_rm_anova(data), args.repeats)
+    print(f"N={n} ({len(data):,} trials): rm_anova (full) median {ours:.3f} s")
+    print(f"N={n}: AnovaRM not run: its design matrix needs ~{anovarm_gb(n):,.0f} GB")
+    for size in [int(x) for x in args.anovarm_sizes.split(",")]:
+        ours_s, theirs_s = compare(size, trials, args.repeats)
+        print(f"N={size}: rm_anova (full) {ours_s:.3f} s, AnovaRM {theirs_s:.3f} s, "
+              f"ratio AnovaRM / rm_anova = {theirs_s / ours_s:.1f}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
