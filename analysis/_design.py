@@ -72,14 +72,6 @@ def as_list(value: str | Sequence[str] | None, name: str) -> list[str]:
     return list(value)
 
 
-def level_order(column: pd.Series) -> list:
-    """Levels in the order R's ``factor()`` would use: categories, else sorted values."""
-    if isinstance(column.dtype, pd.CategoricalDtype):
-        present = set(column.dropna().unique())
-        return [c for c in column.cat.categories if c in present]
-    return sorted(column.dropna().unique().tolist())
-
-
 def terms(factors: Sequence[str]) -> list[tuple[str, ...]]:
     """All main effects and interactions, in R's order (by order, then by position)."""
     out: list[tuple[str, ...]] = []
@@ -111,7 +103,11 @@ def _check_columns(data: pd.DataFrame, dv: str, subject: str, within: list, betw
 
 
 def factorize(column: pd.Series) -> tuple[np.ndarray, list]:
-    """Integer codes and levels, in the order of :func:`level_order` (one hashing pass)."""
+    """Integer codes and levels (one hashing pass).
+
+    Levels are in the order R's ``factor()`` gives them: the categories of a categorical
+    column, else the sorted values.
+    """
     if isinstance(column.dtype, pd.CategoricalDtype):
         column = column.cat.remove_unused_categories()
         codes, levels = column.cat.codes.to_numpy(np.int64), list(column.cat.categories)
