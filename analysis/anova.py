@@ -176,12 +176,15 @@ def rm_anova(data: pd.DataFrame, dv: str = "response", subject: str = "participa
     H_T = B_L' [(X'X)^-1]_LL^-1 B_L; effect T x W has SSPH = M_W' H_T M_W and
     SSPE = M_W' E M_W. Then SS = tr(SSPH), SSE = tr(SSPE), df1 = df_T q,
     df2 = (N - rank X) q with q = ncol(M_W), F = (SS/df1)/(SSE/df2),
-    pes = SS/(SS+SSE), ges = SS/(SS + sum of the SSE of all strata) (plus observed
-    terms). eps_gg = tr(SSPE)^2 / (q tr(SSPE^2)); eps_hf = ((n+1) q gg - 2) /
-    (q (n - q gg)) with n = N - rank X (Lecoutre, 1991), reported uncapped and capped
-    at 1 only for p_hf. For 1-df within effects both epsilons are 1. Mauchly's test
-    and the multivariate tests use SSPE, SSPH and n as R's ``mauchly.test`` and
-    ``car::Anova`` do. This reproduces ``car::Anova(type = 3)`` and ``afex::aov_ez``.
+    pes = SS/(SS+SSE), ges = SS/(SS + sum of the SSE of all strata, including the
+    between-participant one) plus, with ``observed`` factors, the SS of the effects
+    that involve them (afex sums the *distinct* error SS values, which differs only if
+    two strata have exactly equal error SS). eps_gg = tr(SSPE)^2 / (q tr(SSPE^2));
+    eps_hf = ((n+1) q gg - 2) / (q (n - q gg)) with n = N - rank X (Lecoutre, 1991),
+    reported uncapped and capped at 1 only for p_hf. For 1-df within effects both
+    epsilons are 1. Mauchly's test and the multivariate tests use SSPE, SSPH and n as
+    R's ``mauchly.test`` and ``car::Anova`` do. This reproduces ``car::Anova(type = 3)``
+    and ``afex::aov_ez``.
 
     References
     ----------

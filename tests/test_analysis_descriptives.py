@@ -37,11 +37,11 @@ def test_means_sd_se_n_match_pandas():
     mine = descriptives(data, "value", "id", ["phase", "hour"], ["treatment", "gender"],
                         effects=["treatment:phase"])
     per = data.groupby(["id", "treatment", "phase"]).value.mean().reset_index()
-    ref = per.groupby(["treatment", "phase"]).value.agg(["mean", "std", "count"]).reset_index()
+    ref = (per.groupby(["treatment", "phase"]).value.agg(["mean", "std", "count"])
+           .rename(columns={"mean": "pandas_mean"}).reset_index())
     merged = ref.merge(mine, on=["treatment", "phase"])
     assert len(merged) == 9
-    np.testing.assert_allclose(merged["mean_x"] if "mean_x" in merged else merged["mean"],
-                               merged["mean_y"] if "mean_y" in merged else merged["mean"])
+    np.testing.assert_allclose(merged["mean"], merged["pandas_mean"], rtol=1e-12)
     np.testing.assert_allclose(merged["sd"], merged["std"], rtol=1e-12)
     np.testing.assert_allclose(merged["se"], merged["std"] / np.sqrt(merged["count"]))
     assert (merged["n"] == merged["count"]).all()
