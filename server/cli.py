@@ -70,6 +70,9 @@ def _parser() -> argparse.ArgumentParser:
     build.add_argument("files", nargs="+", type=Path)
     build.add_argument("--quiet", action="store_true")
     build.set_defaults(run=_stimuli_build)
+    plot = stimuli_commands.add_parser("plot", help="draw the curve families as PNG")
+    plot.add_argument("out_dir", nargs="?", type=Path, default=Path("stimuli/plots"))
+    plot.set_defaults(run=_stimuli_plot)
 
     from analysis import cli as analysis_cli
 
@@ -189,6 +192,14 @@ def _stimuli_build(args: argparse.Namespace) -> int:
             progress=not args.quiet,
         )
         print(f"{file}: {len(specs)} clips, manifest {manifest}")
+    return 0
+
+
+def _stimuli_plot(args: argparse.Namespace) -> int:
+    from stimuli.plot import plot_families
+
+    for path in plot_families(args.out_dir):
+        print(path)
     return 0
 
 
