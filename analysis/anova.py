@@ -70,8 +70,11 @@ def fit_strata(design: Design) -> list[Stratum]:
     positions = [tuple(design.between.index(f) for f in t) for t in bterms]
     x, cols = between_matrix(design.between_codes, design.between_shape, positions)
     xtx_inv = np.linalg.inv(x.T @ x)
-    coef = xtx_inv @ (x.T @ design.y)
-    resid = design.y - x @ coef
+    # Centring changes only the intercept, which no reported effect tests, and keeps a large
+    # common offset in the ratings from cancelling digits in the within contrasts.
+    y = design.y - design.y.mean()
+    coef = xtx_inv @ (x.T @ y)
+    resid = y - x @ coef
     error = resid.T @ resid
     df_res = design.n_subjects - x.shape[1]
     hyps = []
