@@ -1,0 +1,107 @@
+"""The thesis's eight designs, analysed as their YAML declares, on simulated ratings.
+
+Simulated participants get the trials the scheduler gives them (between levels assigned in
+turn, as the server does), rate at random on the design's scale, and the data go through the
+design's `analysis:` section. The degrees of freedom are the thesis's (Ch2: multivariate F as
+SPSS prints it, e.g. F(4, 39) for 43 participants; Ch4 Exp2: a 3-level between factor).
+"""
+
+from __future__ import annotations
+
+import random
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from analysis.result import analyze
+from server.design import Design
+from server.design_file import load_design
+from server.schedule import between_cells, schedule
+
+EXPERIMENTS = Path(__file__).resolve().parent.parent / "experiments"
+
+
+def simulated(design: Design, seed: int = 1) -> pd.DataFrame:
+    rng = random.Random(seed)
+    cells = between_cells(design)
+    rows = []
+    for number in range(design.target_participants):
+        for trial in schedule(design, seed + number, cells[number % len(cells)]):
+            if trial.practice:
+                continue
+            if design.scale.type == "likert":
+                value = rng.randint(1, design.scale.points)
+            else:
+                value = rng.uniform(design.scale.min, design.scale.max)
+            rows.append({"participant": number, **trial.levels, "response": value})
+    return pd.DataFrame(rows)
+
+
+def run(name: str) -> tuple[Design, dict]:
+    design = load_design(EXPERIMENTS / f"{name}.yaml", check_files=False).design
+    plan = design.analysis
+    result = analyze(
+        simulated(design),
+        plan.dv,
+        "participant",
+        plan.within,
+        plan.between,
+        posthoc=plan.posthoc,
+        adjust=plan.adjust,
+    )
+    return design, result
+
+
+def dfs(result: dict, table: str, test: str | None = None) -> dict[str, tuple[float, float]]:
+    rows = [r for r in result[table] if test is None or r["test"] == test]
+    return {row["effect"]: (row["df1"], row["df2"]) for row in rows}
+
+
+def test_blink_profiles_gives_the_thesis_multivariate_degrees_of_freedom():
+    _, result = run("blink-profiles")
+    pillai = dfs(result, "multivariate", "Pillai")
+    # Thesis Ch2 Exp2, 43 participants: F(4, 39) profile, F(3, 40) duration,
+    # F(12, 31) profile x duration, F(1, 42) character.
+    assert pillai["profile"] == (4, 39)
+    assert pillai["duration"] == (3, 40)
+    assert pillai["profile:duration"] == (12, 31)
+    assert pillai["character"] == (1, 42)
+    assert dfs(result, "anova")["profile"] == (4, 168)  # univariate: (k - 1, (N - 1)(k - 1))
+    assert {row["effect"] for row in result["posthoc"]} == {"profile"}
+    assert len(result["posthoc"]) == 10  # 5 profiles: 10 pairs, Bonferroni
+    assert {row["adjust"] for row in result["posthoc"]} == {"bonferroni"}
+
+
+@pytest.mark.parametrize(
+    ("name", "effects", "n"),
+    [
+        ("blink-closure", {"character": 2, "profile": 2, "blur": 2, "amplitude": 2}, 32),
+        ("blink-lower-lid", {"lower_lid": 4}, 20),
+        ("smile-video-pretest", {"actor": 2, "smile_type": 2}, 30),
+        ("smile-linearity-head", {"space": 2, "time": 2, "smile_type": 2, "character": 2}, 57),
+        ("smile-linearity-nohead", {"space": 2, "time": 2, "smile_type": 2, "character": 2}, 61),
+        ("smile-model", {"smile_type": 4, "head_motion": 2}, 61),
+    ],
+)
+def test_within_designs_give_df_from_their_size(name, effects, n):
+    design, result = run(name)
+    assert design.target_participants == n
+    anova, pillai = dfs(result, "anova"), dfs(result, "multivariate", "Pillai")
+    for factor, levels in effects.items():
+        k = levels - 1
+        assert anova[factor] == (k, (n - 1) * k)
+        assert pillai[factor] == (k, n - k)  # e.g. lower lid, 20 participants: F(3, 17)
+    assert result["descriptives"]
+
+
+def test_smile_model_characters_is_a_mixed_design_with_a_three_level_between_factor():
+    _, result = run("smile-model-characters")
+    anova = dfs(result, "anova")
+    # Thesis Ch4 Exp2: 178 participants in 3 character groups (here 60/59/59).
+    assert anova["character"] == (2, 175)
+    assert anova["smile_type"] == (1, 175)
+    assert anova["sample"] == (11, 1925)
+    assert anova["character:smile_type:sample"] == (22, 1925)
+    tukey = [row for row in result["posthoc"] if row["effect"] == "smile_type"]
+    assert len(tukey) == 1 and tukey[0]["adjust"] == "tukey"
