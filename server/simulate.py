@@ -1,0 +1,234 @@
+"""Simulated participants: bots that take part through the same HTTP API as the browser.
+
+Each bot starts a session with a random client id, answers every trial in order and completes.
+Every response carries one idempotency key for all its attempts, and is retried (connection
+errors, timeouts, 408/429 and 5xx) until the server acknowledges it or the deadline passes, so a
+server that is killed and restarted mid-run loses nothing and stores nothing twice.
+
+Ratings are seeded random values valid for the design's scale (read from the page's embedded
+JSON config at `/e/{slug}`). They carry no effects: trials hide their factor levels from the
+participant API, so a bot cannot know which condition it is rating.
+"""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import json
+import random
+import re
+import statistics
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import httpx
+
+_CONFIG = re.compile(r'<script type="application/json" id="config">(.*?)</script>', re.S)
+_RETRY_STATUS = {408, 429}
+_MAX_BACKOFF_S = 1.0
+
+
+class Refused(Exception):
+    """The server answered with a 4xx that no retry can change."""
+
+
+class DeadlineReached(Exception):
+    pass
+
+
+@dataclass
+class Run:
+    """What the bots of one run share: the client, the deadline and the tallies."""
+
+    client: httpx.AsyncClient
+    slug: str
+    scale: dict[str, Any]
+    think_ms: float
+    deadline: float
+    completed: int = 0
+    sent: int = 0
+    acknowledged: int = 0
+    retries: int = 0
+    errors: list[str] = field(default_factory=list)
+    latencies_ms: list[float] = field(default_factory=list)
+    records: list[dict[str, Any]] = field(default_factory=list)
+
+
+async def simulate(
+    url: str,
+    slug: str,
+    participants: int,
+    concurrency: int,
+    think_ms: float = 0,
+    deadline_s: float = 600,
+    seed: int | None = None,
+    keep_records: bool = False,
+) -> dict[str, Any]:
+    """Run `participants` bots, at most `concurrency` at a time; return the JSON summary.
+
+    With `keep_records`, the summary also lists every acknowledged response (`token`,
+    `trial_index`, `value`, `idempotency_key`) so a caller can check them against the database.
+    """
+    if participants < 0 or concurrency < 1:
+        raise ValueError("participants must be >= 0 and concurrency >= 1")
+    rng = random.Random(seed)
+    limits = httpx.Limits(max_connections=concurrency, max_keepalive_connections=concurrency)
+    timeout = httpx.Timeout(15.0, connect=5.0)
+    async with httpx.AsyncClient(base_url=url, limits=limits, timeout=timeout) as client:
+        run = Run(client, slug, {}, think_ms, time.monotonic() + deadline_s)
+        run.scale = await _fetch_scale(run)
+        gate = asyncio.Semaphore(concurrency)
+        seeds = [rng.getrandbits(64) for _ in range(participants)]
+        started = time.monotonic()
+        await asyncio.gather(*(_bot(run, gate, random.Random(s)) for s in seeds))
+        elapsed = time.monotonic() - started
+    return _summary(run, participants, elapsed, keep_records)
+
+
+def _summary(run: Run, participants: int, elapsed: float, keep_records: bool) -> dict[str, Any]:
+    latencies = sorted(run.latencies_ms)
+    summary: dict[str, Any] = {
+        "participants": participants,
+        "completed": run.completed,
+        "responses_sent": run.sent,
+        "responses_acknowledged": run.acknowledged,
+        "retries": run.retries,
+        "errors": run.errors[:50] + ([f"... {len(run.errors) - 50} more"] * (len(run.errors) > 50)),
+        "elapsed_s": round(elapsed, 3),
+        "responses_per_s": round(run.acknowledged / elapsed, 1) if elapsed > 0 else None,
+        "latency_ms": {"p50": _quantile(latencies, 0.5), "p99": _quantile(latencies, 0.99)},
+    }
+    if keep_records:
+        summary["records"] = run.records
+    return summary
+
+
+def _quantile(ordered: list[float], q: float) -> float | None:
+    if not ordered:
+        return None
+    if len(ordered) == 1:
+        return round(ordered[0], 2)
+    return round(statistics.quantiles(ordered, n=1000, method="inclusive")[int(q * 1000) - 1], 2)
+
+
+async def _fetch_scale(run: Run) -> dict[str, Any]:
+    reply = await _request(run, "GET", f"/e/{run.slug}")
+    found = _CONFIG.search(reply.text)
+    if found is None:
+        raise Refused(f"/e/{run.slug} has no embedded config")
+    return json.loads(found.group(1))["scale"]
+
+
+def rating(scale: dict[str, Any], rng: random.Random) -> float:
+    """A value the design's scale accepts: an integer 1..points, or a slider step in range."""
+    if scale["type"] == "likert":
+        return rng.randint(1, int(scale["points"]))
+    low, high, step = float(scale["min"]), float(scale["max"]), float(scale.get("step") or 1)
+    return min(high, low + step * rng.randint(0, int((high - low) // step)))
+
+
+async def _bot(run: Run, gate: asyncio.Semaphore, rng: random.Random) -> None:
+    async with gate:
+        try:
+            await _take_part(run, rng)
+            run.completed += 1
+        except (Refused, DeadlineReached) as error:
+            run.errors.append(f"{type(error).__name__}: {error}")
+
+
+async def _take_part(run: Run, rng: random.Random) -> None:
+    client_id = f"sim-{rng.getrandbits(96):024x}"
+    state = (
+        await _request(
+            run, "POST", f"/api/e/{run.slug}/participants", json={"client_id": client_id}
+        )
+    ).json()
+    token = state["token"]
+    done = set(state["answered"])
+    for trial in state["trials"]:
+        if trial["index"] in done:
+            continue
+        if run.think_ms:
+            await asyncio.sleep(rng.uniform(0.5, 1.5) * run.think_ms / 1000)
+        await _respond(run, token, trial["index"], rng)
+    await _request(run, "POST", f"/api/participants/{token}/complete")
+
+
+async def _respond(run: Run, token: str, index: int, rng: random.Random) -> None:
+    body = {
+        "trial_index": index,
+        "value": rating(run.scale, rng),
+        "rt_ms": round(rng.uniform(300, 3000), 1),
+        "plays": 1,
+        "idempotency_key": f"{rng.getrandbits(128):032x}",
+    }
+    run.sent += 1
+    started = time.monotonic()
+    reply = await _request(run, "POST", f"/api/participants/{token}/responses", json=body)
+    run.latencies_ms.append((time.monotonic() - started) * 1000)
+    run.acknowledged += 1
+    stored = reply.json()
+    run.records.append(
+        {
+            "token": token,
+            "trial_index": index,
+            "value": stored["value"],
+            "idempotency_key": body["idempotency_key"],
+        }
+    )
+
+
+async def _request(run: Run, method: str, path: str, **kwargs: Any) -> httpx.Response:
+    """Send until a 2xx; retry what may succeed later, with capped backoff, until the deadline."""
+    backoff = 0.05
+    while True:
+        try:
+            reply = await run.client.request(method, path, **kwargs)
+        except httpx.TransportError:  # refused, reset or timed out: the server may be restarting
+            reply = None
+        if reply is not None and reply.is_success:
+            return reply
+        if reply is not None and reply.status_code < 500 and reply.status_code not in _RETRY_STATUS:
+            raise Refused(f"{method} {path}: HTTP {reply.status_code} {reply.text[:300]}")
+        if time.monotonic() + backoff > run.deadline:
+            status = reply.status_code if reply is not None else "no connection"
+            raise DeadlineReached(f"{method} {path}: still {status} at the deadline")
+        run.retries += 1
+        await asyncio.sleep(backoff * random.uniform(0.5, 1.0))
+        backoff = min(backoff * 2, _MAX_BACKOFF_S)
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--url", required=True, help="the server, e.g. http://127.0.0.1:8000")
+    parser.add_argument("--experiment", required=True, help="the experiment's slug")
+    parser.add_argument("--participants", type=int, default=10)
+    parser.add_argument("--concurrency", type=int, default=10)
+    parser.add_argument("--think-ms", type=float, default=0, help="mean pause before each answer")
+    parser.add_argument("--deadline", type=float, default=600, help="give up after this many s")
+    parser.add_argument("--seed", type=int, default=None, help="for reproducible ratings")
+
+
+def run(args: argparse.Namespace) -> int:
+    """Print the JSON summary; exit 1 unless every participant completed."""
+    summary = asyncio.run(
+        simulate(
+            args.url,
+            args.experiment,
+            args.participants,
+            args.concurrency,
+            think_ms=args.think_ms,
+            deadline_s=args.deadline,
+            seed=args.seed,
+        )
+    )
+    print(json.dumps(summary, indent=1))
+    return 0 if summary["completed"] == summary["participants"] else 1
+
+
+if __name__ == "__main__":
+    import sys
+
+    main = argparse.ArgumentParser(prog="perceptlab simulate", description=__doc__)
+    add_arguments(main)
+    sys.exit(run(main.parse_args()))
