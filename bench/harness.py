@@ -1,0 +1,156 @@
+"""What the benchmarks share: a fresh database, a design with built clips, a server process that
+can be SIGKILLed and restarted, and the audit of stored responses against acknowledged ones."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+import uuid
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+
+import httpx
+from sqlalchemy import Engine, create_engine, select, text
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from server.models import Participant, Response, Trial  # noqa: E402
+
+LOAD_DESIGN = ROOT / "tests" / "designs" / "load-48.yaml"
+POSTGRES = "postgresql+psycopg://postgres@127.0.0.1:5432/test"
+
+
+@contextmanager
+def fresh_database(kind: str, folder: Path, server_url: str = POSTGRES) -> Iterator[str]:
+    """A new migrated database: a SQLite file in `folder`, or a new PostgreSQL database."""
+    from server.migrate import upgrade
+
+    if kind == "sqlite":
+        url = f"sqlite:///{folder / 'bench.db'}"
+        upgrade(url)
+        yield url
+        return
+    name = f"perceptlab_bench_{uuid.uuid4().hex[:10]}"
+    admin = create_engine(server_url, isolation_level="AUTOCOMMIT")
+    with admin.connect() as connection:
+        connection.execute(text(f'CREATE DATABASE "{name}"'))
+    url = server_url.rsplit("/", 1)[0] + f"/{name}"
+    try:
+        upgrade(url)
+        yield url
+    finally:
+        with admin.connect() as connection:
+            connection.execute(text(f'DROP DATABASE IF EXISTS "{name}" WITH (FORCE)'))
+        admin.dispose()
+
+
+@contextmanager
+def design_folder(design: Path = LOAD_DESIGN) -> Iterator[Path]:
+    """A temporary experiments folder holding `design` with its clips built."""
+    from server.design_file import load_design
+    from stimuli.build import ClipSpec, build_clips
+
+    with tempfile.TemporaryDirectory(prefix="perceptlab-bench-") as tmp:
+        folder = Path(tmp) / "experiments"
+        folder.mkdir()
+        shutil.copy(design, folder / design.name)
+        loaded = load_design(folder / design.name, check_files=False)
+        specs = [
+            ClipSpec(s.id, s.file, dict(s.levels), dict(s.make)) for s in loaded.design.stimuli
+        ]
+        build_clips(specs, loaded.clip_dir, progress=False)
+        yield folder
+
+
+def free_port() -> int:
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        return probe.getsockname()[1]
+
+
+class ServerProcess:
+    """`perceptlab serve` in its own process group, so SIGKILL takes every worker with it."""
+
+    def __init__(self, database_url: str, experiments: Path, log: Path, workers: int = 1) -> None:
+        self.database_url, self.experiments, self.log = database_url, experiments, log
+        self.workers = workers
+        self.port = free_port()
+        self.url = f"http://127.0.0.1:{self.port}"
+        self.process: subprocess.Popen | None = None
+
+    def start(self, timeout_s: float = 30) -> None:
+        command = [sys.executable, "-m", "server.cli", "serve", "--port", str(self.port)]
+        command += ["--experiments", str(self.experiments), "--workers", str(self.workers)]
+        env = {
+            **os.environ,
+            "DATABASE_URL": self.database_url,
+            "PERCEPTLAB_EXPERIMENTS_DIR": str(self.experiments),
+        }
+        with self.log.open("ab") as out:
+            self.process = subprocess.Popen(
+                command,
+                env=env,
+                cwd=ROOT,
+                stdout=out,
+                stderr=subprocess.STDOUT,
+                start_new_session=True,
+            )
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            try:
+                if httpx.get(self.url + "/", timeout=1).status_code == 200:
+                    return
+            except httpx.HTTPError:
+                time.sleep(0.1)
+        raise RuntimeError(f"the server did not start within {timeout_s} s")
+
+    def kill(self) -> None:
+        os.killpg(self.process.pid, signal.SIGKILL)
+        self.process.wait(timeout=10)
+
+    def stop(self) -> None:
+        if self.process and self.process.poll() is None:
+            os.killpg(self.process.pid, signal.SIGTERM)
+            self.process.wait(timeout=15)
+
+
+def stored_count(engine: Engine) -> int:
+    with engine.connect() as connection:
+        return connection.scalar(text("select count(*) from responses")) or 0
+
+
+def audit(engine: Engine, records: list[dict]) -> dict[str, int]:
+    """Stored responses against acknowledged ones: lost (missing or different), duplicated."""
+    rows: dict[tuple[str, int], list[tuple[float, str]]] = {}
+    query = (
+        select(Participant.token, Trial.index, Response.value, Response.idempotency_key)
+        .join(Trial, Trial.id == Response.trial_id)
+        .join(Participant, Participant.id == Trial.participant_id)
+    )
+    with engine.connect() as connection:
+        for token, index, value, key in connection.execute(query):
+            rows.setdefault((token, index), []).append((value, key))
+        completed = connection.scalar(
+            text("select count(*) from participants where completed_at is not null")
+        )
+    lost = sum(
+        1
+        for record in records
+        if rows.get((record["token"], record["trial_index"]))
+        != [(record["value"], record["idempotency_key"])]
+    )
+    duplicated = sum(len(stored) - 1 for stored in rows.values())
+    return {
+        "lost": lost,
+        "duplicated": duplicated,
+        "stored": sum(map(len, rows.values())),
+        "completed_in_db": completed,
+    }
