@@ -136,6 +136,24 @@ class Clips(Strict):
     height: int = Field(240, ge=16, le=4096)
 
 
+class CustomPanel(Strict):
+    """A panel of your own: which URL parameter carries the participant id, which others to
+    keep, and where to send participants at the end ({code}, {participant} and any kept
+    parameter are filled in)."""
+
+    id_param: Name
+    params: list[Name] = Field(default_factory=list, max_length=10)
+    completion_url: Annotated[str, Field(pattern=r"^https?://", max_length=1000)]
+
+
+class Assignment(Strict):
+    """Between-participant assignment: to the least-filled cell, counting completed sessions and
+    sessions started less than `session_timeout_minutes` ago; `quota` caps each cell."""
+
+    session_timeout_minutes: int = Field(60, ge=1, le=10_000)
+    quota: int | None = Field(None, ge=1, le=100_000)
+
+
 class Analysis(Strict):
     """The analysis the experimenter declares in advance (run by `perceptlab analyze SLUG`)."""
 
@@ -168,6 +186,12 @@ class Design(Strict):
     practice: Practice = Practice()
     clips: Clips = Clips()
     analysis: Analysis | None = None
+    recruitment: Literal["link", "prolific", "mturk", "custom"] = "link"
+    custom_panel: CustomPanel | None = None
+    exclude_participants_of: list[Annotated[str, Field(pattern=SLUG_PATTERN)]] = Field(
+        default_factory=list
+    )
+    assignment: Assignment = Assignment()
 
     @model_validator(mode="after")
     def _stimuli_source(self) -> Design:
@@ -175,6 +199,8 @@ class Design(Strict):
             raise ValueError("give either 'stimuli' or 'stimuli_file', not both")
         if not self.stimuli and not self.stimuli_file:
             raise ValueError("the design needs 'stimuli' (a list) or 'stimuli_file' (a CSV)")
+        if (self.recruitment == "custom") != (self.custom_panel is not None):
+            raise ValueError("recruitment 'custom' and 'custom_panel' go together")
         return self
 
     @property

@@ -54,6 +54,8 @@ class Experiment(Base):
 
     id: Mapped[int] = mapped_column(primary_key=True)
     slug: Mapped[str] = mapped_column(String(64), unique=True)
+    # Bumped by every new participant: the row lock serialises between-level assignment.
+    starts: Mapped[int] = mapped_column(Integer, default=0, server_default="0")
     created_at: Mapped[datetime] = mapped_column(default=utcnow)
     versions: Mapped[list[ExperimentVersion]] = relationship(back_populates="experiment")
 
@@ -87,6 +89,7 @@ class Participant(Base):
     seed: Mapped[int] = mapped_column(Integer)
     between: Mapped[dict[str, Any]]
     user_agent: Mapped[str] = mapped_column(String(512), default="")
+    panel: Mapped[dict[str, Any]] = mapped_column(default=dict)
     started_at: Mapped[datetime] = mapped_column(default=utcnow)
     completed_at: Mapped[datetime | None]
     completion_code: Mapped[str | None] = mapped_column(String(64))

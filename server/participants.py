@@ -3,14 +3,15 @@
 from __future__ import annotations
 
 import secrets
+from datetime import timedelta
 
-from sqlalchemy import func, select
+from sqlalchemy import func, or_, select, update
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
 
 from server.design import Design
-from server.errors import not_found
-from server.models import ExperimentVersion, Participant, Response, Trial
+from server.errors import ApiError, not_found
+from server.models import Experiment, ExperimentVersion, Participant, Response, Trial, utcnow
 from server.registry import Served
 from server.schedule import between_cells, schedule
 from server.schemas import ParticipantPublic, TrialPublic
@@ -24,27 +25,50 @@ def find_participant(session: Session, token: str) -> Participant:
 
 
 def start_or_resume(
-    session: Session, served: Served, client_id: str, user_agent: str
+    session: Session, served: Served, client_id: str, user_agent: str, panel: dict[str, str]
 ) -> Participant:
-    """The participant of `client_id` in this experiment (any version), created if new."""
-    existing = session.scalar(
+    """The participant of `client_id` in this experiment (any version), created if new.
+
+    A panel id takes an experiment once: a second visit resumes and never restarts. People
+    who took an experiment listed in `exclude_participants_of` are turned away.
+    """
+    experiment_id = _experiment_id(session, served)
+    existing = _find_by_client(session, [experiment_id], client_id)
+    if existing is not None:
+        return existing
+    _refuse_participants_of_excluded(session, served.design, client_id)
+    session.commit()  # end the read: the assignment transaction must begin with its lock
+    try:
+        participant = _create(session, served, experiment_id, client_id, user_agent, panel)
+        session.commit()
+        return participant
+    except IntegrityError:  # the same client started twice at once: keep the first
+        session.rollback()
+        return _find_by_client(session, [experiment_id], client_id)
+
+
+def _find_by_client(session: Session, experiment_ids: list[int], client_id: str):
+    return session.scalar(
         select(Participant)
         .join(ExperimentVersion)
         .where(
-            ExperimentVersion.experiment_id == _experiment_id(session, served),
-            Participant.client_id == client_id,
+            ExperimentVersion.experiment_id.in_(experiment_ids), Participant.client_id == client_id
         )
     )
-    if existing is not None:
-        return existing
-    try:
-        with session.begin_nested():
-            return _create(session, served, client_id, user_agent)
-    except IntegrityError:  # the same client started twice at once: keep the first
-        return session.scalar(
-            select(Participant).where(
-                Participant.version_id == served.version_id, Participant.client_id == client_id
-            )
+
+
+def _refuse_participants_of_excluded(session: Session, design: Design, client_id: str) -> None:
+    if not design.exclude_participants_of:
+        return
+    ids = session.scalars(
+        select(Experiment.id).where(Experiment.slug.in_(design.exclude_participants_of))
+    ).all()
+    if ids and _find_by_client(session, list(ids), client_id) is not None:
+        raise ApiError(
+            403,
+            "client_id",
+            "you took part in a related study, so you cannot take this one",
+            "excluded",
         )
 
 
@@ -52,10 +76,23 @@ def _experiment_id(session: Session, served: Served) -> int:
     return session.get(ExperimentVersion, served.version_id).experiment_id
 
 
-def _create(session: Session, served: Served, client_id: str, user_agent: str) -> Participant:
+def _create(
+    session: Session,
+    served: Served,
+    experiment_id: int,
+    client_id: str,
+    user_agent: str,
+    panel: dict[str, str],
+) -> Participant:
     design = served.design
+    # Taking the experiment row's write lock first serialises assignments (SQLite and PostgreSQL)
+    session.execute(
+        update(Experiment)
+        .where(Experiment.id == experiment_id)
+        .values(starts=Experiment.starts + 1)
+    )
+    between = _least_filled_cell(session, design, experiment_id)
     seed = secrets.randbelow(2**31)
-    between = _least_filled_cell(session, served)
     participant = Participant(
         version_id=served.version_id,
         token=secrets.token_urlsafe(32),
@@ -63,6 +100,7 @@ def _create(session: Session, served: Served, client_id: str, user_agent: str) -
         seed=seed,
         between=between,
         user_agent=user_agent[:512],
+        panel=panel,
         completion_code=design.completion_code or secrets.token_hex(4).upper(),
     )
     session.add(participant)
@@ -82,15 +120,26 @@ def _create(session: Session, served: Served, client_id: str, user_agent: str) -
     return participant
 
 
-def _least_filled_cell(session: Session, served: Served) -> dict[str, str]:
-    cells = between_cells(served.design)
-    if len(cells) == 1:
+def _least_filled_cell(session: Session, design: Design, experiment_id: int) -> dict[str, str]:
+    """The between cell with the fewest completed or recently started sessions."""
+    cells = between_cells(design)
+    if len(cells) == 1 and design.assignment.quota is None:
         return cells[0]
+    cutoff = utcnow() - timedelta(minutes=design.assignment.session_timeout_minutes)
     taken = session.scalars(
-        select(Participant.between).where(Participant.version_id == served.version_id)
+        select(Participant.between)
+        .join(ExperimentVersion)
+        .where(
+            ExperimentVersion.experiment_id == experiment_id,
+            or_(Participant.completed_at.is_not(None), Participant.started_at >= cutoff),
+        )
     ).all()
     counts = [sum(1 for between in taken if between == cell) for cell in cells]
-    return cells[counts.index(min(counts))]
+    quota = design.assignment.quota
+    open_cells = [i for i, n in enumerate(counts) if quota is None or n < quota]
+    if not open_cells:
+        raise ApiError(403, "slug", "this study is full: thank you for your interest", "closed")
+    return cells[min(open_cells, key=lambda i: counts[i])]
 
 
 def answered_indices(session: Session, participant: Participant) -> list[int]:

@@ -13,6 +13,7 @@ from sqlalchemy.orm import Session
 from server.design import Design
 from server.errors import ApiError, conflict, not_found
 from server.models import Event, Participant, Response, Trial, utcnow
+from server.panels import completion
 from server.participants import answered_indices, trial_count
 from server.schemas import CompletionPublic, EventCreate, ResponseCreate, ResponsePublic
 
@@ -100,7 +101,7 @@ def _public(
     )
 
 
-def complete(session: Session, participant: Participant) -> CompletionPublic:
+def complete(session: Session, participant: Participant, design: Design) -> CompletionPublic:
     """Mark the session completed once every trial is answered; repeating it changes nothing."""
     if participant.completed_at is None:
         missing = trial_count(session, participant) - len(answered_indices(session, participant))
@@ -108,9 +109,9 @@ def complete(session: Session, participant: Participant) -> CompletionPublic:
             raise conflict("token", f"{missing} trial(s) are not answered yet")
         participant.completed_at = utcnow()
         session.commit()
-    return CompletionPublic(
-        completion_code=participant.completion_code, completed_at=participant.completed_at
-    )
+    code = participant.completion_code
+    target = completion(design, code, participant.panel, participant.client_id)
+    return CompletionPublic(completion_code=code, completed_at=participant.completed_at, **target)
 
 
 def add_event(session: Session, participant: Participant, sent: EventCreate) -> None:

@@ -15,7 +15,16 @@ class Input(BaseModel):
 
 
 class ParticipantCreate(Input):
-    client_id: str = Field(min_length=8, max_length=128, pattern=r"^[A-Za-z0-9_.:-]+$")
+    client_id: str = Field(min_length=1, max_length=128, pattern=r"^[A-Za-z0-9_.:-]+$")
+    panel: dict[str, str] = Field(default_factory=dict, max_length=10)
+
+    @field_validator("panel")
+    @classmethod
+    def _short(cls, panel: dict[str, str]) -> dict[str, str]:
+        for key, value in panel.items():
+            if len(key) > 64 or len(value) > 512:
+                raise ValueError(f"panel parameter '{key[:64]}' is too long")
+        return panel
 
 
 class TrialPublic(BaseModel):
@@ -74,3 +83,6 @@ class EventCreate(Input):
 class CompletionPublic(BaseModel):
     completion_code: str
     completed_at: datetime
+    redirect_url: str | None = None
+    submit_url: str | None = None
+    submit_fields: dict[str, str] = Field(default_factory=dict)

@@ -193,3 +193,12 @@ def live_server(sqlite_url, experiments_dir):
     server.start()
     yield server
     server.stop()
+
+
+@pytest.fixture
+def postgres_or_sqlite_server(database_url, experiments_dir):
+    """A live server on each kind of database."""
+    server = LiveServer(database_url, experiments_dir)
+    server.start()
+    yield server
+    server.stop()

@@ -36,8 +36,7 @@ def start(
     user_agent: Annotated[str, Header()] = "",
 ) -> ParticipantPublic:
     """Start a session, or resume the one this client already has in this experiment."""
-    participant = start_or_resume(session, served, body.client_id, user_agent)
-    session.commit()
+    participant = start_or_resume(session, served, body.client_id, user_agent, body.panel)
     return public_state(session, participant, registry.design_of(participant.version_id, session))
 
 
@@ -65,5 +64,8 @@ def event(body: EventCreate, participant: ParticipantDep, session: SessionDep) -
 
 
 @router.post("/participants/{token}/complete", response_model=CompletionPublic)
-def finish(participant: ParticipantDep, session: SessionDep) -> CompletionPublic:
-    return complete(session, participant)
+def finish(
+    participant: ParticipantDep, design: ParticipantDesignDep, session: SessionDep
+) -> CompletionPublic:
+    """Mark the session done; say where the panel wants the participant sent."""
+    return complete(session, participant, design)

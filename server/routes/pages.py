@@ -13,6 +13,7 @@ from fastapi.templating import Jinja2Templates
 from server.deps import RegistryDep, ServedDep
 from server.errors import not_found
 from server.markdown import render_markdown
+from server.panels import panel_params
 
 WEB = Path(__file__).resolve().parent.parent.parent / "web"
 templates = Jinja2Templates(directory=WEB / "templates")
@@ -28,6 +29,7 @@ def index(request: Request, registry: RegistryDep) -> HTMLResponse:
 @router.get("/e/{slug}", response_class=HTMLResponse, include_in_schema=False)
 def experiment(request: Request, served: ServedDep) -> HTMLResponse:
     design = served.design
+    id_param, params = panel_params(design)
     config = {
         "slug": design.slug,
         "title": design.title,
@@ -35,6 +37,9 @@ def experiment(request: Request, served: ServedDep) -> HTMLResponse:
         "playback": design.playback.model_dump(mode="json"),
         "has_practice": bool(design.practice.stimuli),
         "has_consent": bool(design.consent.strip()),
+        "recruitment": design.recruitment,
+        "id_param": id_param,
+        "panel_params": params,
     }
     context = {
         "design": design,

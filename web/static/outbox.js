@@ -2,13 +2,15 @@
 // so a reload, a lost network or a restarted server loses nothing. Items are sent one at a time,
 // in order, with backoff; the server deduplicates retries by their idempotency key.
 
+import { storage } from "./storage.js";
+
 const MAX_BACKOFF_MS = 8000;
 
 export class Outbox {
   constructor(key, onChange = () => {}) {
     this.key = key;
     this.onChange = onChange;
-    this.items = JSON.parse(localStorage.getItem(key) || "[]");
+    this.items = JSON.parse(storage.getItem(key) || "[]");
     this.flushing = null;
     this.rejected = [];
   }
@@ -29,7 +31,7 @@ export class Outbox {
   }
 
   save() {
-    localStorage.setItem(this.key, JSON.stringify(this.items));
+    storage.setItem(this.key, JSON.stringify(this.items));
     this.onChange(this.items.length);
   }
 

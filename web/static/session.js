@@ -4,14 +4,21 @@
 import { ClipLoader } from "./clips.js";
 import { Outbox } from "./outbox.js";
 import { buildLikert, buildSlider } from "./rating.js";
+import { storage } from "./storage.js";
 
 const config = JSON.parse(document.getElementById("config").textContent);
 const $ = (id) => document.getElementById(id);
 const store = {
-  get: (name) => localStorage.getItem(`perceptlab.${config.slug}.${name}`),
-  set: (name, value) => localStorage.setItem(`perceptlab.${config.slug}.${name}`, value),
-  remove: (name) => localStorage.removeItem(`perceptlab.${config.slug}.${name}`),
+  get: (name) => storage.getItem(`perceptlab.${config.slug}.${name}`),
+  set: (name, value) => storage.setItem(`perceptlab.${config.slug}.${name}`, value),
+  remove: (name) => storage.removeItem(`perceptlab.${config.slug}.${name}`),
 };
+const MTURK_PREVIEW = "ASSIGNMENT_ID_NOT_AVAILABLE";
+const urlParams = new URLSearchParams(window.location.search);
+// The panel's parameters (e.g. PROLIFIC_PID, STUDY_ID, SESSION_ID) go with the session start.
+const panel = Object.fromEntries(
+  config.panel_params.filter((name) => urlParams.has(name)).map((n) => [n, urlParams.get(n)]),
+);
 const session = { state: null, outbox: null, trial: null, keyHandler: null };
 const clips = new ClipLoader((url, reason, attempt) => {
   recordEvent("clip_failed", { url, reason, attempt });
@@ -31,11 +38,20 @@ function fail(message) {
   show("error");
 }
 
+// 128 random bits as hex. (crypto.randomUUID exists only in secure contexts, and a study may be
+// served over plain http or framed by an insecure page.)
+function randomId() {
+  const bytes = crypto.getRandomValues(new Uint8Array(16));
+  return Array.from(bytes, (byte) => byte.toString(16).padStart(2, "0")).join("");
+}
+
+// The panel's participant id when there is one, else a random id kept in this browser.
 function clientId() {
-  let id = localStorage.getItem("perceptlab.client");
+  if (config.id_param && panel[config.id_param]) return panel[config.id_param];
+  let id = storage.getItem("perceptlab.client");
   if (!id) {
-    id = crypto.randomUUID();
-    localStorage.setItem("perceptlab.client", id);
+    id = randomId();
+    storage.setItem("perceptlab.client", id);
   }
   return id;
 }
@@ -56,7 +72,7 @@ async function api(path, options = {}) {
 
 function useState(state) {
   session.state = state;
-  store.set("token", state.token);
+  store.set(`token.${clientId()}`, state.token);
   session.outbox = new Outbox(`perceptlab.${config.slug}.outbox.${state.token}`, (size) => {
     document.body.dataset.outbox = String(size);
   });
@@ -84,14 +100,17 @@ function nextIndex() {
 }
 
 async function start() {
-  const token = store.get("token");
+  if (config.recruitment === "mturk" && panel.assignmentId === MTURK_PREVIEW) {
+    return show("preview"); // the HIT is not accepted yet: describe the study, start nothing
+  }
+  const token = store.get(`token.${clientId()}`);
   if (token) {
     try {
       useState(await api(`/api/participants/${token}`));
       return resume();
     } catch (error) {
       if (error.status !== 404) return fail(`Could not resume your session: ${error.message}`);
-      store.remove("token");
+      store.remove(`token.${clientId()}`);
     }
   }
   show(config.has_consent ? "consent" : "instructions");
@@ -110,11 +129,15 @@ async function agree() {
     useState(
       await api(`/api/e/${config.slug}/participants`, {
         method: "POST",
-        body: JSON.stringify({ client_id: clientId() }),
+        body: JSON.stringify({ client_id: clientId(), panel }),
       }),
     );
   } catch (error) {
     $("consent-agree").disabled = false;
+    if (error.status === 403) {
+      $("closed-text").textContent = error.message;
+      return show("closed");
+    }
     return fail(`Could not start: ${error.message}. Please reload the page.`);
   }
   if (session.state.completed || nextIndex() === null) return finish();
@@ -223,7 +246,7 @@ function answer(value) {
     value,
     rt_ms: Math.round((performance.now() - trial.enabledPerf) * 10) / 10,
     plays: trial.plays,
-    idempotency_key: crypto.randomUUID().replaceAll("-", ""),
+    idempotency_key: randomId(),
     shown_at: trial.shownAt,
     rating_enabled_at: trial.enabledAt,
     responded_at: new Date().toISOString(),
@@ -256,6 +279,7 @@ async function finish() {
         method: "POST",
       });
       $("completion-code").textContent = done.completion_code;
+      leave(done);
       break;
     } catch (error) {
       if (error.status && error.status < 500) return fail(`Could not finish: ${error.message}`);
@@ -265,6 +289,24 @@ async function finish() {
   $("sending").hidden = true;
   $("completion").hidden = false;
   document.body.dataset.screen = "done";
+}
+
+// Back to the panel: a redirect (Prolific, custom) or the ExternalQuestion form POST.
+function leave(done) {
+  if (done.redirect_url) {
+    window.location.assign(done.redirect_url);
+  } else if (done.submit_url) {
+    const form = document.createElement("form");
+    form.method = "POST";
+    form.action = done.submit_url;
+    for (const [name, value] of Object.entries(done.submit_fields)) {
+      const input = document.createElement("input");
+      Object.assign(input, { type: "hidden", name, value });
+      form.append(input);
+    }
+    document.body.append(form);
+    form.submit();
+  }
 }
 
 function onKey(event) {

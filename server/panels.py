@@ -1,0 +1,66 @@
+"""Crowdsourcing panels: which URL parameters identify a participant, and how a session ends.
+
+- prolific: PROLIFIC_PID, STUDY_ID, SESSION_ID; completion by redirect to Prolific with the code.
+- mturk: the ExternalQuestion protocol (workerId, assignmentId, hitId, turkSubmitTo); the page
+  runs in an iframe, `assignmentId=ASSIGNMENT_ID_NOT_AVAILABLE` is a preview, completion is a
+  form POST to `{turkSubmitTo}/mturk/externalSubmit` carrying assignmentId.
+- custom: parameter names and a completion URL template from the design.
+- link: no panel; the browser keeps a random id.
+"""
+
+from __future__ import annotations
+
+from urllib.parse import quote, urlsplit
+from xml.sax.saxutils import escape
+
+from server.design import Design
+
+PROLIFIC_COMPLETE = "https://app.prolific.com/submissions/complete?cc={code}"
+MTURK_PREVIEW = "ASSIGNMENT_ID_NOT_AVAILABLE"
+PARAMS = {
+    "prolific": ("PROLIFIC_PID", ["PROLIFIC_PID", "STUDY_ID", "SESSION_ID"]),
+    "mturk": ("workerId", ["workerId", "assignmentId", "hitId", "turkSubmitTo"]),
+    "link": (None, []),
+}
+
+
+def panel_params(design: Design) -> tuple[str | None, list[str]]:
+    """The URL parameter holding the participant id, and every parameter to keep."""
+    if design.recruitment == "custom":
+        panel = design.custom_panel
+        return panel.id_param, [panel.id_param, *panel.params]
+    return PARAMS[design.recruitment]
+
+
+def completion(design: Design, code: str, panel: dict[str, str], participant: str) -> dict:
+    """Where the page sends the participant once done: a redirect, a form POST, or nothing."""
+    if design.recruitment == "prolific":
+        return {"redirect_url": PROLIFIC_COMPLETE.format(code=quote(code))}
+    if design.recruitment == "mturk":
+        base = panel.get("turkSubmitTo", "")
+        if urlsplit(base).scheme not in ("http", "https"):
+            return {}
+        fields = {"assignmentId": panel.get("assignmentId", ""), "completion_code": code}
+        return {"submit_url": base.rstrip("/") + "/mturk/externalSubmit", "submit_fields": fields}
+    if design.recruitment == "custom":
+        values = {key: quote(value, safe="") for key, value in panel.items()}
+        values.update(code=quote(code, safe=""), participant=quote(participant, safe=""))
+        template = design.custom_panel.completion_url
+        try:
+            return {"redirect_url": template.format(**values)}
+        except (KeyError, IndexError, ValueError):
+            return {}  # a parameter the template names did not come: show the code instead
+    return {}
+
+
+def external_question(url: str, frame_height: int = 800) -> str:
+    """The MTurk-style ExternalQuestion XML that embeds the experiment at `url`."""
+    schema = (
+        "http://mechanicalturk.amazonaws.com/AWSMechanicalTurkDataSchemas/"
+        "2006-07-14/ExternalQuestion.xsd"
+    )
+    return (
+        f'<?xml version="1.0" encoding="UTF-8"?>\n<ExternalQuestion xmlns="{schema}">\n'
+        f"  <ExternalURL>{escape(url)}</ExternalURL>\n"
+        f"  <FrameHeight>{frame_height}</FrameHeight>\n</ExternalQuestion>\n"
+    )

@@ -1,0 +1,145 @@
+"""Panels end to end in Chromium (Prolific-style redirect, MTurk-style preview, iframe and form
+POST), repeat visits, exclusion lists, and balanced assignment under 50 simultaneous starts."""
+
+from __future__ import annotations
+
+import asyncio
+import uuid
+from collections import Counter
+from concurrent.futures import ThreadPoolExecutor
+from urllib.parse import parse_qs
+
+import httpx
+from sqlalchemy import select
+
+from server.db import make_engine, make_sessionmaker
+from server.models import Participant
+from tests.test_browser import FLAGS, browser, page, rate_likert, wait_screen  # noqa: F401
+
+
+def take_trials(target, indices) -> None:
+    for index in indices:
+        rate_likert(target, index, 3)
+
+
+def test_prolific_parameters_in_completion_redirect_out_and_a_second_visit_resumes(
+    browser,
+    live_server,  # noqa: F811
+):
+    pid = "5f0c" + uuid.uuid4().hex[:20]
+    url = f"{live_server.url}/e/prolific-test?PROLIFIC_PID={pid}&STUDY_ID=st1&SESSION_ID=se1"
+    first = browser.new_context().new_page()
+    first.goto(url)
+    wait_screen(first, "consent")
+    first.keyboard.press("Enter")
+    wait_screen(first, "instructions")
+    first.keyboard.press("Enter")
+    take_trials(first, [0])
+    first.wait_for_selector("body[data-outbox='0']")
+    # Another browser, the same Prolific id: the session resumes at trial 1, never restarts.
+    second_context = browser.new_context()
+    captured: list[str] = []
+
+    def complete(route):
+        captured.append(route.request.url)
+        route.fulfill(status=200, body="completed on the panel")
+
+    second_context.route("https://app.prolific.com/**", complete)
+    second = second_context.new_page()
+    second.goto(url)
+    wait_screen(second, "consent")
+    second.keyboard.press("Enter")
+    wait_screen(second, "instructions")
+    second.keyboard.press("Enter")
+    second.wait_for_selector("body[data-trial='1'][data-phase='ready']")
+    take_trials(second, [1, 2])
+    second.wait_for_url("https://app.prolific.com/**")
+    assert captured == ["https://app.prolific.com/submissions/complete?cc=C0MPL3TE"]
+    engine = make_engine(live_server.database_url)
+    with make_sessionmaker(engine)() as session:
+        [participant] = session.scalars(select(Participant).where(Participant.client_id == pid))
+        assert participant.panel == {"PROLIFIC_PID": pid, "STUDY_ID": "st1", "SESSION_ID": "se1"}
+        assert participant.completed_at is not None
+
+
+def test_mturk_preview_then_a_session_inside_an_iframe_ends_with_the_form_post(
+    browser,
+    live_server,  # noqa: F811
+):
+    base = f"{live_server.url}/e/mturk-test"
+    preview = browser.new_context().new_page()
+    preview.goto(f"{base}?assignmentId=ASSIGNMENT_ID_NOT_AVAILABLE&hitId=H1")
+    wait_screen(preview, "preview")
+    assert "Rate three short clips." in preview.inner_text("#screen-preview")
+
+    context = browser.new_context()
+    posted: list[tuple[str, str]] = []
+
+    def submit(route):
+        posted.append((route.request.url, route.request.post_data))
+        route.fulfill(status=200, body="submitted")
+
+    context.route("https://panel.test/**", submit)
+    page = context.new_page()  # noqa: F811
+    query = "workerId=W42&assignmentId=A7&hitId=H1&turkSubmitTo=https%3A%2F%2Fpanel.test"
+    page.set_content(f'<iframe id="hit" src="{base}?{query}" width="900" height="700"></iframe>')
+    frame = page.frame_locator("#hit")
+    frame.locator("body[data-screen='consent']").wait_for()
+    frame.locator("#consent-agree").focus()
+    page.keyboard.press("Enter")
+    frame.locator("body[data-screen='instructions']").wait_for()
+    page.keyboard.press("Enter")
+    for index in range(3):
+        frame.locator(f"body[data-trial='{index}'][data-phase='ready']").wait_for()
+        page.keyboard.press("Space")
+        frame.locator(f"body[data-trial='{index}'][data-phase='rating']").wait_for()
+        page.keyboard.press("6")
+    deadline = 200
+    while not posted and deadline:
+        page.wait_for_timeout(100)
+        deadline -= 1
+    [(target, body)] = posted
+    assert target == "https://panel.test/mturk/externalSubmit"
+    assert parse_qs(body) == {"assignmentId": ["A7"], "completion_code": ["C0MPL3TE"]}
+
+
+async def _post_all(url: str, slug: str, ids: list[str]) -> list[httpx.Response]:
+    async with httpx.AsyncClient(timeout=60) as client:
+        requests = [
+            client.post(f"{url}/api/e/{slug}/participants", json={"client_id": client_id})
+            for client_id in ids
+        ]
+        return await asyncio.gather(*requests)
+
+
+def _starts(url: str, slug: str, ids: list[str]) -> list[httpx.Response]:
+    """All starts at once, from a thread of its own (Playwright holds this thread's loop)."""
+    with ThreadPoolExecutor(1) as pool:
+        return pool.submit(asyncio.run, _post_all(url, slug, ids)).result()
+
+
+def test_fifty_simultaneous_starts_fill_three_levels_evenly(postgres_or_sqlite_server):
+    server = postgres_or_sqlite_server
+    replies = _starts(server.url, "assign-test", [uuid.uuid4().hex for _ in range(50)])
+    assert [reply.status_code for reply in replies] == [200] * 50
+    with make_sessionmaker(make_engine(server.database_url))() as session:
+        levels = [b["character"] for b in session.scalars(select(Participant.between))]
+    assert sorted(Counter(levels).values()) == [16, 17, 17]
+    # The quota is 20 per level: ten more starts fill it, the rest are turned away politely.
+    more = _starts(server.url, "assign-test", [uuid.uuid4().hex for _ in range(15)])
+    assert Counter(reply.status_code for reply in more) == {200: 10, 403: 5}
+    refused = next(reply for reply in more if reply.status_code == 403).json()
+    assert refused["detail"][0]["type"] == "closed"
+
+
+def test_people_of_an_excluded_experiment_are_turned_away(client):
+    taken = client.post("/api/e/prolific-test/participants", json={"client_id": "P-1"})
+    assert taken.status_code == 200
+    refused = client.post("/api/e/assign-test/participants", json={"client_id": "P-1"})
+    assert refused.status_code == 403
+    assert refused.json()["detail"][0] == {
+        "loc": ["client_id"],
+        "msg": "you took part in a related study, so you cannot take this one",
+        "type": "excluded",
+    }
+    assert client.post("/api/e/assign-test/participants", json={"client_id": "P-2"}).is_success
