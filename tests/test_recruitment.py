@@ -14,7 +14,7 @@ from sqlalchemy import select
 
 from server.db import make_engine, make_sessionmaker
 from server.models import Participant
-from tests.test_browser import FLAGS, browser, page, rate_likert, wait_screen  # noqa: F401
+from tests.test_browser import rate_likert, wait_screen
 
 
 def take_trials(target, indices) -> None:
@@ -24,7 +24,7 @@ def take_trials(target, indices) -> None:
 
 def test_prolific_parameters_in_completion_redirect_out_and_a_second_visit_resumes(
     browser,
-    live_server,  # noqa: F811
+    live_server,
 ):
     pid = "5f0c" + uuid.uuid4().hex[:20]
     url = f"{live_server.url}/e/prolific-test?PROLIFIC_PID={pid}&STUDY_ID=st1&SESSION_ID=se1"
@@ -64,7 +64,7 @@ def test_prolific_parameters_in_completion_redirect_out_and_a_second_visit_resum
 
 def test_mturk_preview_then_a_session_inside_an_iframe_ends_with_the_form_post(
     browser,
-    live_server,  # noqa: F811
+    live_server,
 ):
     base = f"{live_server.url}/e/mturk-test"
     preview = browser.new_context().new_page()
@@ -80,7 +80,7 @@ def test_mturk_preview_then_a_session_inside_an_iframe_ends_with_the_form_post(
         route.fulfill(status=200, body="submitted")
 
     context.route("https://panel.test/**", submit)
-    page = context.new_page()  # noqa: F811
+    page = context.new_page()
     query = "workerId=W42&assignmentId=A7&hitId=H1&turkSubmitTo=https%3A%2F%2Fpanel.test"
     page.set_content(f'<iframe id="hit" src="{base}?{query}" width="900" height="700"></iframe>')
     frame = page.frame_locator("#hit")
