@@ -282,8 +282,9 @@ def test_four_within_two_between_has_every_effect():
 
 def test_observed_factor_changes_ges_as_afex():
     data, _ = load("obk")
-    res = rm_anova(data, "value", "id", ["phase", "hour"], ["treatment", "gender"],
-                   observed="gender")
+    res = rm_anova(
+        data, "value", "id", ["phase", "hour"], ["treatment", "gender"], observed="gender"
+    )
     # expected: afex::aov_ez(..., observed = "gender"), obk_observed_gender.json; afex's
     # documentation prints the same to 3 decimals (treatment .198, phase .151)
     ref = json.loads((FIXTURES / "obk_observed_gender.json").read_text())

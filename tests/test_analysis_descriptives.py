@@ -10,8 +10,10 @@ import pytest
 from analysis.descriptives import descriptives
 
 FIXTURES = Path(__file__).parent / "fixtures" / "analysis"
-DESIGNS = {"md_12_1": ("rt", "id", ["angle", "noise"], []),
-           "obk": ("value", "id", ["phase", "hour"], ["treatment", "gender"])}
+DESIGNS = {
+    "md_12_1": ("rt", "id", ["angle", "noise"], []),
+    "obk": ("value", "id", ["phase", "hour"], ["treatment", "gender"]),
+}
 
 
 @pytest.mark.parametrize("name", DESIGNS)
@@ -34,11 +36,16 @@ def test_cousineau_morey_and_emm_match_afex_plot(name):
 
 def test_means_sd_se_n_match_pandas():
     data = pd.read_csv(FIXTURES / "obk.csv")
-    mine = descriptives(data, "value", "id", ["phase", "hour"], ["treatment", "gender"],
-                        effects=["treatment:phase"])
+    mine = descriptives(
+        data, "value", "id", ["phase", "hour"], ["treatment", "gender"], effects=["treatment:phase"]
+    )
     per = data.groupby(["id", "treatment", "phase"]).value.mean().reset_index()
-    ref = (per.groupby(["treatment", "phase"]).value.agg(["mean", "std", "count"])
-           .rename(columns={"mean": "pandas_mean"}).reset_index())
+    ref = (
+        per.groupby(["treatment", "phase"])
+        .value.agg(["mean", "std", "count"])
+        .rename(columns={"mean": "pandas_mean"})
+        .reset_index()
+    )
     merged = ref.merge(mine, on=["treatment", "phase"])
     assert len(merged) == 9
     np.testing.assert_allclose(merged["mean"], merged["pandas_mean"], rtol=1e-12)
@@ -57,7 +64,6 @@ def test_default_is_full_cells_and_all_lists_every_term():
 
 def test_between_only_effect_has_no_within_se():
     data = pd.read_csv(FIXTURES / "obk.csv")
-    res = descriptives(data, "value", "id", "phase", ["treatment", "gender"],
-                       effects=["treatment"])
+    res = descriptives(data, "value", "id", "phase", ["treatment", "gender"], effects=["treatment"])
     assert res["se_cm"].isna().all()
     assert res["n"].tolist() == [4, 7, 5]  # obk.long: A 4, B 7, control 5 participants

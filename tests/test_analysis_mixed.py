@@ -10,8 +10,12 @@ from analysis.mixed import mixed_model
 
 def one_way(seed, n=16, k=4, trials=1):
     rng = np.random.default_rng(seed)
-    rows = [(p, f"a{j}", t, 0.4 * j + rng.normal())
-            for p in range(n) for j in range(k) for t in range(trials)]
+    rows = [
+        (p, f"a{j}", t, 0.4 * j + rng.normal())
+        for p in range(n)
+        for j in range(k)
+        for t in range(trials)
+    ]
     frame = pd.DataFrame(rows, columns=["participant", "A", "trial", "response"])
     frame["response"] += rng.normal(0, 1, n)[frame.participant]
     return frame
@@ -39,8 +43,11 @@ def test_keeps_participants_with_missing_cells():
 def test_crossed_stimulus_intercept_recovers_a_stimulus_variance():
     rng = np.random.default_rng(6)
     stim_effect = rng.normal(0, 2, 8)
-    rows = [(p, f"a{s % 2}", f"s{s}", 0.5 * (s % 2) + stim_effect[s] + rng.normal())
-            for p in range(12) for s in range(8)]
+    rows = [
+        (p, f"a{s % 2}", f"s{s}", 0.5 * (s % 2) + stim_effect[s] + rng.normal())
+        for p in range(12)
+        for s in range(8)
+    ]
     data = pd.DataFrame(rows, columns=["participant", "A", "stimulus", "response"])
     res = mixed_model(data, within="A", stimulus="stimulus").variance.set_index("component")
     assert res.loc["stimulus", "variance"] > 0.5

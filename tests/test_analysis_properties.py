@@ -20,8 +20,15 @@ def mixed_data(seed: int, n_per_group=(4, 6), a=3, b=2) -> pd.DataFrame:
             for i in range(a):
                 for j in range(b):
                     for _trial in range(2):
-                        rows.append((f"p{pid}", f"g{g}", f"a{i}", f"b{j}",
-                                     base + 0.3 * i * g + rng.normal(0, 1)))
+                        rows.append(
+                            (
+                                f"p{pid}",
+                                f"g{g}",
+                                f"a{i}",
+                                f"b{j}",
+                                base + 0.3 * i * g + rng.normal(0, 1),
+                            )
+                        )
             pid += 1
     return pd.DataFrame(rows, columns=["participant", "G", "A", "B", "response"])
 
@@ -31,8 +38,9 @@ def fit(data):
 
 
 def assert_same(x, y, cols):
-    np.testing.assert_allclose(x[cols].to_numpy(float), y[cols].to_numpy(float),
-                               rtol=1e-8, atol=1e-12)
+    np.testing.assert_allclose(
+        x[cols].to_numpy(float), y[cols].to_numpy(float), rtol=1e-8, atol=1e-12
+    )
 
 
 @settings(max_examples=15, deadline=None)
@@ -46,14 +54,18 @@ def test_row_order_does_not_matter(seed, perm_seed):
 
 
 @settings(max_examples=15, deadline=None)
-@given(seed=st.integers(0, 10_000), order=st.permutations(["a0", "a1", "a2"]),
-       groups=st.permutations(["g0", "g1"]))
+@given(
+    seed=st.integers(0, 10_000),
+    order=st.permutations(["a0", "a1", "a2"]),
+    groups=st.permutations(["g0", "g1"]),
+)
 def test_relabelling_levels_does_not_matter(seed, order, groups):
     data = mixed_data(seed)
     renamed = data.assign(
         A=data.A.map(dict(zip(["a0", "a1", "a2"], [f"z{x}" for x in order], strict=True))),
         G=data.G.map(dict(zip(["g0", "g1"], [f"h{x}" for x in groups], strict=True))),
-        participant=data.participant.map(lambda p: f"subject-{p[::-1]}"))
+        participant=data.participant.map(lambda p: f"subject-{p[::-1]}"),
+    )
     a, b = fit(data), fit(renamed)
     assert_same(a.anova, b.anova, STATS)
     assert_same(a.sphericity, b.sphericity, ["W", "p"])

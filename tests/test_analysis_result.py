@@ -16,8 +16,20 @@ from analysis.result import analyze, to_text
 
 FIXTURES = Path(__file__).parent / "fixtures" / "analysis"
 CONTRACT = {  # issue 3, "The JSON keys are a stable contract"
-    "anova": {"effect", "df1", "df2", "mse", "F", "p", "ges", "pes", "eps_gg", "eps_hf",
-              "p_gg", "p_hf"},
+    "anova": {
+        "effect",
+        "df1",
+        "df2",
+        "mse",
+        "F",
+        "p",
+        "ges",
+        "pes",
+        "eps_gg",
+        "eps_hf",
+        "p_gg",
+        "p_hf",
+    },
     "sphericity": {"effect", "W", "p"},
     "multivariate": {"effect", "test", "statistic", "F", "df1", "df2", "p"},
     "posthoc": {"effect", "contrast", "estimate", "se", "df", "t", "p", "p_adj", "adjust"},
@@ -27,8 +39,16 @@ CONTRACT = {  # issue 3, "The JSON keys are a stable contract"
 @pytest.fixture(scope="module")
 def obk_result():
     data = pd.read_csv(FIXTURES / "obk.csv")
-    return analyze(data, "value", "id", ["phase", "hour"], ["treatment", "gender"],
-                   posthoc=["treatment", "phase:hour"], adjust="holm", simple="phase")
+    return analyze(
+        data,
+        "value",
+        "id",
+        ["phase", "hour"],
+        ["treatment", "gender"],
+        posthoc=["treatment", "phase:hour"],
+        adjust="holm",
+        simple="phase",
+    )
 
 
 def test_json_contract_keys_and_no_nan(obk_result):
@@ -63,8 +83,13 @@ def test_exclusions_report_is_listed_with_dropped_participants():
     data = pd.read_csv(FIXTURES / "md_12_1.csv")
     data = data[~((data.id == 2) & (data.angle == "deg8"))]
     with pytest.warns(UserWarning, match="dropped 1"):
-        res = analyze(data, "rt", "id", ["angle", "noise"],
-                      exclusions_report=[{"participant": 99, "reason": "failed attention check"}])
+        res = analyze(
+            data,
+            "rt",
+            "id",
+            ["angle", "noise"],
+            exclusions_report=[{"participant": 99, "reason": "failed attention check"}],
+        )
     assert [e["participant"] for e in res["excluded"]] == [99, 2]
     assert res["meta"]["n_participants"] == 9
 
@@ -77,8 +102,15 @@ def test_text_report_has_apa_lines(obk_result):
 
 
 def test_apa_formatting():
-    row = {"df1": 4, "df2": 39, "F": 11.523, "p": 0.0000042, "ges": 0.1234,
-           "eps_gg": 0.5, "p_gg": 0.0004}
+    row = {
+        "df1": 4,
+        "df2": 39,
+        "F": 11.523,
+        "p": 0.0000042,
+        "ges": 0.1234,
+        "eps_gg": 0.5,
+        "p_gg": 0.0004,
+    }
     assert apa.anova_line(row) == "F(4, 39) = 11.52, p < .001, η²G = .12"
     assert apa.anova_line(row, "gg") == "F(2, 19.50) = 11.52, p < .001, η²G = .12"
     assert apa.fmt_p(0.0342) == "p = .034"
@@ -105,23 +137,46 @@ def parse(argv):
 
 def test_cli_json_to_file(tmp_path, capsys):
     out = tmp_path / "res.json"
-    code = cli.run(parse(["--data", str(FIXTURES / "md_12_1.csv"), "--dv", "rt", "--subject",
-                          "id", "--within", "angle,noise", "--posthoc", "angle",
-                          "--adjust", "tukey", "--format", "json", "-o", str(out)]))
+    code = cli.run(
+        parse(
+            [
+                "--data",
+                str(FIXTURES / "md_12_1.csv"),
+                "--dv",
+                "rt",
+                "--subject",
+                "id",
+                "--within",
+                "angle,noise",
+                "--posthoc",
+                "angle",
+                "--adjust",
+                "tukey",
+                "--format",
+                "json",
+                "-o",
+                str(out),
+            ]
+        )
+    )
     assert code == 0
     res = json.loads(out.read_text())
     assert [r["effect"] for r in res["anova"]] == ["angle", "noise", "angle:noise"]
     assert {r["adjust"] for r in res["posthoc"]} == {"tukey"}
 
 
-@pytest.mark.parametrize("argv, message", [
-    (["--within", "angle,tilt"], "`within` factor 'tilt' is not a column"),
-    (["--within", "angle", "--dv", "latency"], "`dv` column 'latency'"),
-    (["--within", "angle", "--posthoc", "noize"], "`effect` factor 'noize'"),
-])
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["--within", "angle,tilt"], "`within` factor 'tilt' is not a column"),
+        (["--within", "angle", "--dv", "latency"], "`dv` column 'latency'"),
+        (["--within", "angle", "--posthoc", "noize"], "`effect` factor 'noize'"),
+    ],
+)
 def test_cli_bad_names_give_one_line_error_and_code_2(argv, message, capsys):
-    code = cli.run(parse(["--data", str(FIXTURES / "md_12_1.csv"), "--dv", "rt",
-                          "--subject", "id", *argv]))
+    code = cli.run(
+        parse(["--data", str(FIXTURES / "md_12_1.csv"), "--dv", "rt", "--subject", "id", *argv])
+    )
     err = capsys.readouterr().err
     assert code == 2
     assert message in err and "Traceback" not in err
@@ -134,9 +189,18 @@ def test_cli_missing_file(capsys, tmp_path):
 
 def test_run_on_frame_with_default_column_names(capsys):
     rng = np.random.default_rng(0)
-    frame = pd.DataFrame([(p, a, rng.normal()) for p in range(6) for a in ["x", "y"]],
-                         columns=["participant", "A", "response"])
-    args = argparse.Namespace(dv="response", subject="participant", within="A", between="",
-                              format="text", output=None, progress=False)
+    frame = pd.DataFrame(
+        [(p, a, rng.normal()) for p in range(6) for a in ["x", "y"]],
+        columns=["participant", "A", "response"],
+    )
+    args = argparse.Namespace(
+        dv="response",
+        subject="participant",
+        within="A",
+        between="",
+        format="text",
+        output=None,
+        progress=False,
+    )
     assert cli.run_on_frame(frame, args) == 0
     assert "A: F(1, 5) = " in capsys.readouterr().out

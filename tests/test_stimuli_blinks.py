@@ -29,8 +29,9 @@ def _planted(seed: int) -> tuple[np.ndarray, list[Blink]]:
     while start + 800 < n:
         c, o = int(rng.integers(18, 32)), int(rng.integers(45, 90))
         u1, u2 = np.linspace(0, 1, c + 1), np.linspace(0, 1, o + 1)[1:]
-        w[start: start + c + o + 1] = rng.uniform(0.85, 1) * np.r_[np.sin(np.pi / 2 * u1),
-                                                                  np.cos(np.pi / 2 * u2)]
+        w[start : start + c + o + 1] = (
+            rng.uniform(0.85, 1) * np.r_[np.sin(np.pi / 2 * u1), np.cos(np.pi / 2 * u2)]
+        )
         planted.append(Blink(start, start + c, start + c + o))
         start += c + o + int(rng.integers(500, 1500))
     return 30 * (1 - w) + rng.normal(0, 0.1, n), planted
@@ -111,8 +112,12 @@ def test_blink_lasts_exactly_its_duration(profile: str, n: int) -> None:
 
 def test_nc_model_blinks_keep_their_amplitude_and_exemplars_differ() -> None:
     model, real = blink_data()
-    nc = [blink_curve("model", duration_frames=9, amplitude="NC", exemplar=e, model=model,
-                      real=list(real)).max() for e in range(1, 11)]
+    nc = [
+        blink_curve(
+            "model", duration_frames=9, amplitude="NC", exemplar=e, model=model, real=list(real)
+        ).max()
+        for e in range(1, 11)
+    ]
     assert min(nc) < 0.999 and max(nc) <= 1.0 + model.tolerance
     a = blink_curve("model", duration_frames=9, exemplar=1, model=model, real=list(real))
     b = blink_curve("model", duration_frames=9, exemplar=2, model=model, real=list(real))

@@ -13,8 +13,15 @@ import pytest
 from stimuli.build import ClipSpec, build_clips
 
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
-FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
-         "--disable-component-update", "--disable-sync", "--no-first-run"]
+FLAGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--no-first-run",
+]
 
 PLAY = """async (src) => {
   const v = document.createElement('video');
@@ -33,11 +40,16 @@ def served(tmp_path_factory: pytest.TempPathFactory):
         pytest.skip(f"no Chromium at {CHROMIUM}: apt-get install chromium to run this test")
     playwright = pytest.importorskip("playwright.sync_api", reason="playwright not installed")
     out = tmp_path_factory.mktemp("clips")
-    build_clips([
-        ClipSpec("mp4", "blink.mp4", {}, {"model": "blink", "profile": "model",
-                                           "duration_frames": 9}),
-        ClipSpec("webm", "smile.webm", {}, {"model": "smile", "smile_type": "model"}),
-    ], out, progress=False)
+    build_clips(
+        [
+            ClipSpec(
+                "mp4", "blink.mp4", {}, {"model": "blink", "profile": "model", "duration_frames": 9}
+            ),
+            ClipSpec("webm", "smile.webm", {}, {"model": "smile", "smile_type": "model"}),
+        ],
+        out,
+        progress=False,
+    )
     handler = functools.partial(http.server.SimpleHTTPRequestHandler, directory=str(out))
     server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), handler)
     threading.Thread(target=server.serve_forever, daemon=True).start()

@@ -121,8 +121,10 @@ def test_unknown_model_or_key_names_stimulus_and_key(tmp_path: Path) -> None:
 
 
 def test_bad_keys_are_rejected_before_anything_renders(tmp_path: Path) -> None:
-    specs = [ClipSpec("ok", "ok.mp4", {}, {"model": "blink"}),
-             ClipSpec("bad", "bad.mp4", {}, {"model": "smile", "duration_frames": 9})]
+    specs = [
+        ClipSpec("ok", "ok.mp4", {}, {"model": "blink"}),
+        ClipSpec("bad", "bad.mp4", {}, {"model": "smile", "duration_frames": 9}),
+    ]
     with pytest.raises(ValueError, match=r"'bad'.*'duration_frames'"):
         build_clips(specs, tmp_path, progress=False)
     assert not (tmp_path / "ok.mp4").exists()

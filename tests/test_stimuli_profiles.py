@@ -28,7 +28,8 @@ def test_linear_profiles_symmetric_and_asymmetric() -> None:
 @settings(max_examples=40, deadline=None)
 @given(n=st.integers(5, 200), frac=st.floats(0.1, 0.9))
 def test_ease_passes_through_keys_with_zero_slope_at_both_ends_of_each_phase(
-        n: int, frac: float) -> None:
+    n: int, frac: float
+) -> None:
     apex = int(round((n - 1) * frac))
     apex = min(max(apex, 1), n - 2)
     e = ease_profile(n, apex=apex)
@@ -65,8 +66,7 @@ def _series(seed: int, n: int = 15) -> list[np.ndarray]:
         c, o = int(rng.integers(15, 30)), int(rng.integers(40, 70))
         a, k = rng.uniform(0.8, 1.0), rng.uniform(2.0, 5.0)
         u1, u2 = np.linspace(0, 1, c + 1), np.linspace(0, 1, o + 1)[1:]
-        out.append(a * np.concatenate([u1 ** rng.uniform(1, 1.6), np.exp(-k * u2) *
-                                       (1 - u2)]))
+        out.append(a * np.concatenate([u1 ** rng.uniform(1, 1.6), np.exp(-k * u2) * (1 - u2)]))
     return out
 
 

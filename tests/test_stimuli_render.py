@@ -29,9 +29,18 @@ def _rows(manifest: Path) -> dict[str, dict[str, str]]:
 
 @pytest.mark.parametrize("duration", [7, 13])
 def test_blink_clip_shows_a_blink_of_exactly_its_duration(tmp_path: Path, duration: int) -> None:
-    spec = ClipSpec("b", "b.mp4", {"duration": str(duration)},
-                    {"model": "blink", "profile": "AL-ease", "duration_frames": duration,
-                     "blur": "none", "onset_frame": 10})
+    spec = ClipSpec(
+        "b",
+        "b.mp4",
+        {"duration": str(duration)},
+        {
+            "model": "blink",
+            "profile": "AL-ease",
+            "duration_frames": duration,
+            "blur": "none",
+            "onset_frame": 10,
+        },
+    )
     row = _rows(build_clips([spec], tmp_path, progress=False))["b"]
     frames = _decode(tmp_path / "b.mp4").astype(int)
     curve = read_curve_csv(tmp_path / row["curve"])
@@ -39,14 +48,17 @@ def test_blink_clip_shows_a_blink_of_exactly_its_duration(tmp_path: Path, durati
     moving = np.flatnonzero(curve["blink"] > 0)
     assert moving[0] == 11 and moving[-1] == 10 + duration - 2  # keys at 10 and 10 + N − 1
     change = np.abs(frames - frames[0]).mean(axis=(1, 2, 3))
-    assert np.all(change[:10] < 1.0) and np.all(change[10 + duration:] < 1.0)
+    assert np.all(change[:10] < 1.0) and np.all(change[10 + duration :] < 1.0)
     assert change[int(np.argmax(curve["blink"]))] > 10 * max(change[:10].max(), 0.1)
 
 
 def test_motion_blur_averages_subframes(tmp_path: Path) -> None:
-    specs = [ClipSpec(k, f"{k}.mp4", {}, {"model": "blink", "profile": "SL",
-                                           "duration_frames": 9, "blur": k})
-             for k in ("blur", "none")]
+    specs = [
+        ClipSpec(
+            k, f"{k}.mp4", {}, {"model": "blink", "profile": "SL", "duration_frames": 9, "blur": k}
+        )
+        for k in ("blur", "none")
+    ]
     rows = _rows(build_clips(specs, tmp_path, progress=False))
     sharp = read_curve_csv(tmp_path / rows["none"]["curve"])
     blurred = read_curve_csv(tmp_path / rows["blur"]["curve"])
@@ -61,11 +73,25 @@ def test_motion_blur_averages_subframes(tmp_path: Path) -> None:
 
 def test_smile_clips_webm_and_mp4_with_and_without_head_motion(tmp_path: Path) -> None:
     specs = [
-        ClipSpec("s-head", "s-head.webm", {}, {"model": "smile", "smile_type": "model",
-                                               "sample": 2, "character": "CP"}),
-        ClipSpec("s-still", "s-still.mp4", {}, {"model": "smile", "smile_type": "spontaneous",
-                                                "space": "linear", "time": "nonlinear",
-                                                "head_motion": "without", "character": "KB"}),
+        ClipSpec(
+            "s-head",
+            "s-head.webm",
+            {},
+            {"model": "smile", "smile_type": "model", "sample": 2, "character": "CP"},
+        ),
+        ClipSpec(
+            "s-still",
+            "s-still.mp4",
+            {},
+            {
+                "model": "smile",
+                "smile_type": "spontaneous",
+                "space": "linear",
+                "time": "nonlinear",
+                "head_motion": "without",
+                "character": "KB",
+            },
+        ),
     ]
     rows = _rows(build_clips(specs, tmp_path, width=160, height=120, progress=False))
     for sid, row in rows.items():
@@ -82,13 +108,15 @@ def test_smile_clips_webm_and_mp4_with_and_without_head_motion(tmp_path: Path) -
 
 
 def test_bad_make_values_name_stimulus_and_key(tmp_path: Path) -> None:
-    cases = [({"model": "blink", "profile": "cubic"}, "profile"),
-             ({"model": "blink", "duration_frames": "nine"}, "duration_frames"),
-             ({"model": "blink", "speed": 2}, "speed"),
-             ({"model": "smile", "smile_type": "laugh"}, "smile_type"),
-             ({"model": "smile", "smile_type": "model", "space": "linear"}, "space"),
-             ({"model": "smile", "sample": 99, "actor": "KB"}, "sample"),
-             ({"model": "smile", "character": "nobody"}, "character")]
+    cases = [
+        ({"model": "blink", "profile": "cubic"}, "profile"),
+        ({"model": "blink", "duration_frames": "nine"}, "duration_frames"),
+        ({"model": "blink", "speed": 2}, "speed"),
+        ({"model": "smile", "smile_type": "laugh"}, "smile_type"),
+        ({"model": "smile", "smile_type": "model", "space": "linear"}, "space"),
+        ({"model": "smile", "sample": 99, "actor": "KB"}, "sample"),
+        ({"model": "smile", "character": "nobody"}, "character"),
+    ]
     for make, key in cases:
         with pytest.raises(ValueError, match=rf"'bad'.*'{key}'"):
             build_clips([ClipSpec("bad", "bad.mp4", {}, make)], tmp_path, progress=False)
@@ -103,8 +131,10 @@ def test_every_experiment_list_renders(tmp_path: Path, csv_path: Path) -> None:
     makes = [k for k in rows[0] if k.startswith("make.")]
     if not makes:
         pytest.skip(f"{csv_path.name} has no make.* columns: its clips are placeholders")
-    specs = [ClipSpec(r["id"], r["file"], {}, {k[5:]: r[k] for k in makes if r[k] != ""})
-             for r in (rows[0], rows[-1])]
+    specs = [
+        ClipSpec(r["id"], r["file"], {}, {k[5:]: r[k] for k in makes if r[k] != ""})
+        for r in (rows[0], rows[-1])
+    ]
     manifest = build_clips(specs, tmp_path, width=64, height=48, progress=False)
     assert len(_rows(manifest)) == 2
 
@@ -113,7 +143,11 @@ def test_plot_families_writes_the_figures(tmp_path: Path) -> None:
     from stimuli.plot import plot_families
 
     paths = plot_families(tmp_path / "figs")
-    assert [p.name for p in paths] == ["blink-profiles.png", "blink-durations.png",
-                                       "smile-profiles.png", "smile-model-samples.png"]
+    assert [p.name for p in paths] == [
+        "blink-profiles.png",
+        "blink-durations.png",
+        "smile-profiles.png",
+        "smile-model-samples.png",
+    ]
     for p in paths:
         assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and p.stat().st_size > 10_000

@@ -73,8 +73,8 @@ def test_sn_tl_has_constant_speed_along_the_recorded_path() -> None:
     out = sn_tl(V, p)
     assert np.allclose(out[[0, p, -1]], V[[0, p, -1]])
     for lo, hi in ((0, p), (p, len(V) - 1)):
-        steps = np.linalg.norm(np.diff(out[lo: hi + 1], axis=0), axis=2)  # frames × vertices
-        path = np.linalg.norm(np.diff(V[lo: hi + 1], axis=0), axis=2).sum(axis=0)
+        steps = np.linalg.norm(np.diff(out[lo : hi + 1], axis=0), axis=2)  # frames × vertices
+        path = np.linalg.norm(np.diff(V[lo : hi + 1], axis=0), axis=2).sum(axis=0)
         # Speed = PathLength / (p − 1) along the path. Steps are measured as chords, which cut
         # the recorded polyline's corners, so allow 2 % per step and 0.1 % overall.
         assert np.allclose(steps, path / (hi - lo), rtol=2e-2)
@@ -101,8 +101,7 @@ def test_mouth_corner_speeds_and_table_3_3_on_the_synthetic_smiles() -> None:
     assert nl(sp) > nl(po)
     s = sp[0]
     names = list(s.vertex_names)
-    speeds = mouth_corner_speeds(s.vertices, s.fps, names.index("mouth_r"),
-                                 names.index("mouth_l"))
+    speeds = mouth_corner_speeds(s.vertices, s.fps, names.index("mouth_r"), names.index("mouth_l"))
     step = np.linalg.norm(np.diff(s.vertices[:, names.index("mouth_l")], axis=0), axis=1)
     assert speeds["left"] == pytest.approx(step.mean() * s.fps)
     assert speeds["difference"] == pytest.approx(speeds["left"] - speeds["right"])

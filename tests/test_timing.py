@@ -59,8 +59,12 @@ def test_surrogate_test_finds_a_planted_offset_coupling() -> None:
 
 
 def test_surrogate_test_finds_nothing_in_uncoupled_data() -> None:
-    ps = [blink_smile_timing(_participants(s, coupled=False), n_surrogates=300, seed=s)
-          .set_index("measure").loc["offset_before", "p"] for s in range(10)]
+    ps = [
+        blink_smile_timing(_participants(s, coupled=False), n_surrogates=300, seed=s)
+        .set_index("measure")
+        .loc["offset_before", "p"]
+        for s in range(10)
+    ]
     # Under the null p is uniform: a planted effect would make all of them tiny.
     assert np.median(ps) > 0.1 and sum(p < 0.05 for p in ps) <= 3
 
@@ -75,7 +79,7 @@ def test_blink_events_from_an_eyelid_signal() -> None:
     d = 10 + rng.normal(0, 0.2, 900)
     planted = [100, 300, 310, 600]
     for f in planted:
-        d[f - 2: f + 3] -= np.array([3, 7, 9.5, 7, 3])
+        d[f - 2 : f + 3] -= np.array([3, 7, 9.5, 7, 3])
     d[450:455] -= np.array([0.5, 1.5, 2.0, 1.5, 0.5])  # a squint, not a blink
     assert blink_events(d, min_separation=5).tolist() == planted
     assert 452 in blink_events(d, min_depth=0.15).tolist()
@@ -84,8 +88,12 @@ def test_blink_events_from_an_eyelid_signal() -> None:
 
 def test_measured_and_expected_table_and_field_errors() -> None:
     table = measured_and_expected(_participants(3, coupled=False, n=3), n_surrogates=50)
-    assert len(table) == 12 and set(table.columns) == {"participant", "measure", "measured",
-                                                       "expected"}
+    assert len(table) == 12 and set(table.columns) == {
+        "participant",
+        "measure",
+        "measured",
+        "expected",
+    }
     with pytest.raises(ValueError, match="offset"):
         measured_and_expected([SmileEvents("x", np.array([1.0, 9]), 10.0, 5.0)])
 
