@@ -96,7 +96,8 @@ def _anova_row(s: Stratum, ges_denominator: float) -> dict:
     df1, df2 = s.df_hyp * q, s.df_res * q
     f = (ss / df1) / (sse / df2) if sse > 0 else np.nan
     row = {"effect": s.name, "df1": df1, "df2": df2, "SS": ss, "SSE": sse, "MSE": sse / df2,
-           "F": f, "p": f_sf(f, df1, df2), "ges": ss / (ss + ges_denominator),
+           "F": f, "p": f_sf(f, df1, df2),
+           "ges": ss / (ss + ges_denominator) if ss + ges_denominator > 0 else np.nan,
            "pes": ss / (ss + sse) if ss + sse > 0 else np.nan}
     if s.within:
         gg, hf = epsilons(s.sspe, s.df_res)

@@ -14,13 +14,14 @@ from server.db import make_engine, make_sessionmaker
 from server.errors import ApiError, api_error_handler
 from server.migrate import is_current
 from server.registry import Registry
-from server.routes import api, pages
+from server.routes import admin, api, pages
 
 STATIC = Path(__file__).resolve().parent.parent / "web" / "static"
 
 
 def create_app(settings: Settings | None = None) -> FastAPI:
     settings = settings or get_settings()
+    settings.check_production()
     engine = make_engine(settings.database_url)
     if not is_current(engine):
         raise RuntimeError(
@@ -39,6 +40,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.mount("/static", StaticFiles(directory=STATIC), name="static")
     app.include_router(api.router)
     app.include_router(pages.router)
+    app.include_router(admin.router)
     return app
 
 

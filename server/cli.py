@@ -87,6 +87,7 @@ def _parser() -> argparse.ArgumentParser:
 
 def _serve(args: argparse.Namespace) -> int:
     import os
+    import secrets
 
     import uvicorn
 
@@ -95,11 +96,18 @@ def _serve(args: argparse.Namespace) -> int:
         get_settings.cache_clear()
     from server.app import create_app
 
+    generated = get_settings().admin_token is None and get_settings().environment == "development"
+    if generated:  # a token for this run only, so the dashboard works out of the box on a laptop
+        os.environ["PERCEPTLAB_ADMIN_TOKEN"] = secrets.token_urlsafe(24)
+        get_settings.cache_clear()
     app = create_app()  # fails early, with a clear message, on an out-of-date database
     for problem in app.state.registry.problems:
         print(f"not served: {problem}", file=sys.stderr)
+    base = f"http://{args.host}:{args.port}"
     for slug in app.state.registry.slugs():
-        print(f"Participant URL: http://{args.host}:{args.port}/e/{slug}", flush=True)
+        print(f"Participant URL: {base}/e/{slug}", flush=True)
+    token = get_settings().admin_token if generated else "YOUR_PERCEPTLAB_ADMIN_TOKEN"
+    print(f"Dashboard: {base}/admin/login?token={token}", flush=True)
     if args.workers > 1:
         uvicorn.run("server.asgi:app", host=args.host, port=args.port, workers=args.workers)
     else:

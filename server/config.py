@@ -4,9 +4,13 @@ from __future__ import annotations
 
 from functools import lru_cache
 from pathlib import Path
+from typing import Literal
 
 from pydantic import AliasChoices, Field
 from pydantic_settings import BaseSettings, SettingsConfigDict
+
+# Tokens copied from examples and templates: never accepted in production.
+WEAK_TOKENS = {"changeme", "change-me-please", "change-me-in-production", "0123456789abcdef"}
 
 
 class Settings(BaseSettings):
@@ -19,7 +23,19 @@ class Settings(BaseSettings):
     )
     experiments_dir: Path = Path("experiments")
     admin_token: str | None = None
+    environment: Literal["development", "production"] = "development"
     max_body_bytes: int = 64_000
+
+    def check_production(self) -> None:
+        """Refuse to serve participants in production with no admin token or a known one."""
+        if self.environment != "production":
+            return
+        token = self.admin_token
+        if token is None or len(token) < 16 or token.lower() in WEAK_TOKENS:
+            raise RuntimeError(
+                "PERCEPTLAB_ADMIN_TOKEN must be set to a secret of at least 16 characters "
+                "in production (e.g. python -c 'import secrets; print(secrets.token_urlsafe(32))')"
+            )
 
 
 @lru_cache

@@ -1,0 +1,105 @@
+"""The experimenter's view of each experiment: versions, progress per between cell, times."""
+
+from __future__ import annotations
+
+import statistics
+from dataclasses import dataclass, field
+from datetime import timedelta
+
+from sqlalchemy import func, select
+from sqlalchemy.orm import Session
+
+from server.models import Event, Experiment, ExperimentVersion, Participant, Response, utcnow
+from server.registry import Registry
+from server.schedule import between_cells
+
+
+@dataclass
+class CellProgress:
+    between: dict[str, str]
+    completed: int = 0
+    in_progress: int = 0
+    dropped: int = 0
+    quota: int | None = None
+
+
+@dataclass
+class ExperimentSummary:
+    slug: str
+    title: str
+    target: int
+    versions: list[dict] = field(default_factory=list)
+    cells: list[CellProgress] = field(default_factory=list)
+    started: int = 0
+    completed: int = 0
+    dropped: int = 0
+    responses: int = 0
+    focus_events: int = 0
+    median_minutes: float | None = None
+
+
+def summaries(session: Session, registry: Registry) -> list[ExperimentSummary]:
+    return [summary(session, registry, slug) for slug in registry.slugs()]
+
+
+def summary(session: Session, registry: Registry, slug: str) -> ExperimentSummary:
+    design = registry.get(slug).design
+    result = ExperimentSummary(slug, design.title, design.target_participants)
+    experiment = session.scalar(select(Experiment).where(Experiment.slug == slug))
+    participants = session.scalars(
+        select(Participant)
+        .join(ExperimentVersion)
+        .where(ExperimentVersion.experiment_id == experiment.id)
+    ).all()
+    result.versions = _versions(session, experiment.id)
+    cutoff = utcnow() - timedelta(minutes=design.assignment.session_timeout_minutes)
+    cells = {
+        tuple(sorted(c.items())): CellProgress(c, quota=design.assignment.quota)
+        for c in between_cells(design)
+    }
+    durations = []
+    for participant in participants:
+        cell = cells.setdefault(
+            tuple(sorted(participant.between.items())), CellProgress(participant.between)
+        )
+        if participant.completed_at is not None:
+            cell.completed += 1
+            durations.append((participant.completed_at - participant.started_at).total_seconds())
+        elif participant.started_at >= cutoff:
+            cell.in_progress += 1
+        else:
+            cell.dropped += 1
+    result.cells = list(cells.values())
+    result.started = len(participants)
+    result.completed = sum(c.completed for c in result.cells)
+    result.dropped = sum(c.dropped for c in result.cells)
+    ids = [p.id for p in participants]
+    result.responses = _count(session, Response, ids)
+    result.focus_events = _count(
+        session, Event, ids, Event.kind.in_(["focus_lost", "visibility_hidden"])
+    )
+    if durations:
+        result.median_minutes = round(statistics.median(durations) / 60, 1)
+    return result
+
+
+def _versions(session: Session, experiment_id: int) -> list[dict]:
+    rows = session.execute(
+        select(ExperimentVersion.number, ExperimentVersion.created_at, func.count(Participant.id))
+        .outerjoin(Participant, Participant.version_id == ExperimentVersion.id)
+        .where(ExperimentVersion.experiment_id == experiment_id)
+        .group_by(ExperimentVersion.id)
+        .order_by(ExperimentVersion.number)
+    )
+    return [{"number": n, "created_at": c, "participants": k} for n, c, k in rows]
+
+
+def _count(session: Session, model, participant_ids: list[int], *where) -> int:
+    if not participant_ids:
+        return 0
+    query = (
+        select(func.count())
+        .select_from(model)
+        .where(model.participant_id.in_(participant_ids), *where)
+    )
+    return session.scalar(query)
