@@ -74,6 +74,14 @@ def _parser() -> argparse.ArgumentParser:
     plot.add_argument("out_dir", nargs="?", type=Path, default=Path("stimuli/plots"))
     plot.set_defaults(run=_stimuli_plot)
 
+    question = commands.add_parser(
+        "mturk-question", help="print the ExternalQuestion XML for an MTurk-style panel"
+    )
+    question.add_argument("slug")
+    question.add_argument("--url", required=True, help="the public base URL, e.g. https://lab.org")
+    question.add_argument("--frame-height", type=int, default=800)
+    question.set_defaults(run=_mturk_question)
+
     from analysis import cli as analysis_cli
 
     analyze = commands.add_parser(
@@ -200,6 +208,19 @@ def _stimuli_build(args: argparse.Namespace) -> int:
             progress=not args.quiet,
         )
         print(f"{file}: {len(specs)} clips, manifest {manifest}")
+    return 0
+
+
+def _mturk_question(args: argparse.Namespace) -> int:
+    from server.design import is_slug
+    from server.panels import external_question
+
+    if not is_slug(args.slug):
+        raise ValueError(f"slug: '{args.slug}' is not a valid experiment slug")
+    if not args.url.startswith(("https://", "http://")):
+        raise ValueError("--url must start with https:// (panels embed only https pages)")
+    url = f"{args.url.rstrip('/')}/e/{args.slug}"
+    sys.stdout.write(external_question(url, args.frame_height))
     return 0
 
 

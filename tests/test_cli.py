@@ -154,3 +154,16 @@ def test_analyze_slug_runs_the_designs_analysis_on_stored_responses(tmp_path):
     assert (anova["duration"]["df1"], anova["duration"]["df2"]) == (1, 5)
     assert {row["effect"] for row in report["posthoc"]} == {"profile"}
     assert {row["adjust"] for row in report["posthoc"]} == {"bonferroni"}
+
+
+def test_mturk_question_prints_the_external_question_xml():
+    import xml.etree.ElementTree as ET
+
+    result = perceptlab("mturk-question", "smile-model", "--url", "https://lab.example.org/")
+    assert result.returncode == 0, result.stderr
+    root = ET.fromstring(result.stdout.split("?>", 1)[1])
+    assert root.tag.endswith("ExternalQuestion")
+    [url, height] = list(root)
+    assert url.text == "https://lab.example.org/e/smile-model" and height.text == "800"
+    refused = perceptlab("mturk-question", "smile-model", "--url", "lab.example.org")
+    assert refused.returncode == 1 and "--url must start with https://" in refused.stderr

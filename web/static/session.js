@@ -346,6 +346,9 @@ function setUp() {
     recordEvent(document.hidden ? "visibility_hidden" : "visibility_visible");
   });
   window.addEventListener("blur", () => recordEvent("focus_lost"));
+  document.addEventListener("fullscreenchange", () => {
+    recordEvent(document.fullscreenElement ? "fullscreen_entered" : "fullscreen_exited");
+  });
   window.addEventListener("online", () => session.outbox?.flush());
   start();
 }
