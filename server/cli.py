@@ -197,7 +197,7 @@ def _stimuli_build(args: argparse.Namespace) -> int:
         design = loaded.design
         specs = [
             ClipSpec(stimulus=s.id, file=s.file, levels=dict(s.levels), make=dict(s.make))
-            for s in [*design.stimuli, *design.practice.stimuli]
+            for s in design.every_stimulus
         ]
         manifest = build_clips(
             specs,
@@ -238,14 +238,12 @@ def _analyze(args: argparse.Namespace) -> int:
 
     if args.slug is None:
         return analysis_cli.run(args)
-    import pandas as pd
-
     from server.db import make_engine, make_sessionmaker
-    from server.export import export_rows, latest_design
+    from server.exclusions import screened_data
 
     with make_sessionmaker(make_engine(get_settings().database_url))() as session:
-        columns, rows = export_rows(session, args.slug)
-        declared = latest_design(session, args.slug).analysis
+        screened = screened_data(session, args.slug)
+    declared = screened.design.analysis
     if declared is not None:  # the YAML's analysis section, unless the command line says more
         args.dv = declared.dv if args.dv == "response" else args.dv
         args.within = args.within or ",".join(declared.within)
@@ -253,11 +251,10 @@ def _analyze(args: argparse.Namespace) -> int:
         args.posthoc = args.posthoc or list(declared.posthoc)
         if args.adjust == "bonferroni":
             args.adjust = declared.adjust
-    frame = pd.DataFrame(rows, columns=columns)
-    frame = frame[~frame["practice"].astype(bool)]  # practice trials are never analysed
-    if frame.empty:
+    if screened.data.empty:
         raise ValueError(f"slug: experiment '{args.slug}' has no responses to analyse yet")
-    return analysis_cli.run_on_frame(frame, args)
+    args.exclusions_report = screened.excluded
+    return analysis_cli.run_on_frame(screened.data, args)
 
 
 def _write(text: str, output: Path | None) -> None:

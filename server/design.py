@@ -48,6 +48,15 @@ class Stimulus(Strict):
     make: dict[str, MakeValue] = Field(default_factory=dict)
 
 
+class CatchTrial(Stimulus):
+    """A clip with an instructed answer (e.g. "press 1 now"), placed at random among the trials.
+
+    It is answered like any trial; a response off by more than `tolerance` fails it."""
+
+    answer: float
+    tolerance: float = Field(0, ge=0)
+
+
 class LikertScale(Strict):
     """A k-point rating answered with the digit keys 1..k or a click."""
 
@@ -154,6 +163,23 @@ class Assignment(Strict):
     quota: int | None = Field(None, ge=1, le=100_000)
 
 
+class Exclusions(Strict):
+    """Who is left out of the analysis, and why; nothing is ever deleted.
+
+    completed_only: sessions that did not reach the end. max_failed_catch: more failed catch
+    trials than this. require_played: a rating given without the clip having played to its end.
+    min_median_rt_ms: a median rt below this (clicking through). zero_variance: the same rating
+    for every trial. same_device: a later id on a device (address and browser) already seen.
+    """
+
+    completed_only: bool = True
+    max_failed_catch: int | None = Field(0, ge=0)
+    require_played: bool = True
+    min_median_rt_ms: float | None = Field(None, ge=0)
+    zero_variance: bool = False
+    same_device: bool = False
+
+
 class Analysis(Strict):
     """The analysis the experimenter declares in advance (run by `perceptlab analyze SLUG`)."""
 
@@ -162,6 +188,7 @@ class Analysis(Strict):
     between: list[Name] = Field(default_factory=list)
     posthoc: list[str] = Field(default_factory=list)
     adjust: Literal["bonferroni", "holm", "tukey"] = "bonferroni"
+    exclusions: Exclusions = Exclusions()
 
 
 class Design(Strict):
@@ -184,6 +211,7 @@ class Design(Strict):
     )
     blocks: Blocks = Blocks()
     practice: Practice = Practice()
+    catch_trials: list[CatchTrial] = Field(default_factory=list, max_length=100)
     clips: Clips = Clips()
     analysis: Analysis | None = None
     recruitment: Literal["link", "prolific", "mturk", "custom"] = "link"
@@ -214,9 +242,21 @@ class Design(Strict):
     def factor(self, name: str) -> Factor | None:
         return next((factor for factor in self.factors if factor.name == name), None)
 
+    @property
+    def stimulus_sources(self) -> list[tuple[tuple[str, ...], list[Stimulus]]]:
+        """Every list of clips, with its place in the YAML: main, practice, catch trials."""
+        return [
+            (("stimuli",), self.stimuli),
+            (("practice", "stimuli"), self.practice.stimuli),
+            (("catch_trials",), self.catch_trials),
+        ]
+
+    @property
+    def every_stimulus(self) -> list[Stimulus]:
+        return [stimulus for _, stimuli in self.stimulus_sources for stimulus in stimuli]
+
     def stimulus(self, stimulus_id: str) -> Stimulus | None:
-        everything = [*self.stimuli, *self.practice.stimuli]
-        return next((stimulus for stimulus in everything if stimulus.id == stimulus_id), None)
+        return next((s for s in self.every_stimulus if s.id == stimulus_id), None)
 
 
 def json_schema() -> dict[str, Any]:

@@ -20,7 +20,13 @@ def check_design(design: Design, clip_dir: Path | None) -> Found:
     found = _check_factors(design) + _check_ids(design)
     found += _check_levels(design.stimuli, design, "stimuli", required=True)
     found += _check_levels(design.practice.stimuli, design, ("practice", "stimuli"), required=False)
+    found += _check_levels(design.catch_trials, design, ("catch_trials",), required=False)
     found += _check_blocks(design) + _check_between_cells(design) + _check_analysis(design)
+    found += [
+        (("catch_trials", index, "answer"), f"catch trial '{catch.id}': answer is off the scale")
+        for index, catch in enumerate(design.catch_trials)
+        if not design.scale.accepts(catch.answer)
+    ]
     if clip_dir is not None:
         found += _check_files(design, clip_dir)
     return found
@@ -38,8 +44,7 @@ def _check_factors(design: Design) -> Found:
 def _check_ids(design: Design) -> Found:
     found: Found = []
     seen: set[str] = set()
-    sources = [("stimuli",), ("practice", "stimuli")]
-    for source, stimuli in zip(sources, (design.stimuli, design.practice.stimuli), strict=True):
+    for source, stimuli in design.stimulus_sources:
         for index, stimulus in enumerate(stimuli):
             if stimulus.id in seen:
                 found.append(((*source, index, "id"), f"stimulus id '{stimulus.id}' is used twice"))
@@ -135,8 +140,7 @@ def _check_analysis(design: Design) -> Found:
 def _check_files(design: Design, clip_dir: Path) -> Found:
     found: Found = []
     root = clip_dir.resolve()
-    sources = [("stimuli",), ("practice", "stimuli")]
-    for source, stimuli in zip(sources, (design.stimuli, design.practice.stimuli), strict=True):
+    for source, stimuli in design.stimulus_sources:
         for index, stimulus in enumerate(stimuli):
             path = (root / stimulus.file).resolve()
             if not path.is_relative_to(root):

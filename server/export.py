@@ -9,6 +9,7 @@ Columns, in this order:
     block        the block number (0 = practice, then 1, 2, ... in presentation order)
     practice     true for practice trials
     stimulus     the stimulus id
+    catch        true for catch trials (a clip with an instructed answer)
     <factor>     one column per factor, holding the trial's level
     response     the rating (Likert point or slider value)
     rt_ms        milliseconds from the moment rating became possible to the answer
@@ -39,6 +40,7 @@ LEADING = [
     "block",
     "practice",
     "stimulus",
+    "catch",
 ]
 TRAILING = [
     "response",
@@ -76,6 +78,7 @@ def export_rows(session: Session, slug: str) -> tuple[list[str], list[dict]]:
             "block": trial.block,
             "practice": trial.practice,
             "stimulus": trial.stimulus,
+            "catch": trial.catch,
         }
         row.update({name: trial.levels.get(name) for name in factors})
         row.update(

@@ -90,6 +90,9 @@ class Participant(Base):
     between: Mapped[dict[str, Any]]
     user_agent: Mapped[str] = mapped_column(String(512), default="")
     panel: Mapped[dict[str, Any]] = mapped_column(default=dict)
+    # A hash of the address and browser: the same device under two ids can be screened out.
+    device: Mapped[str] = mapped_column(String(32), default="", server_default="")
+    calibration: Mapped[dict[str, Any] | None]
     started_at: Mapped[datetime] = mapped_column(default=utcnow)
     completed_at: Mapped[datetime | None]
     completion_code: Mapped[str | None] = mapped_column(String(64))
@@ -107,6 +110,7 @@ class Trial(Base):
     stimulus: Mapped[str] = mapped_column(String(64))
     levels: Mapped[dict[str, Any]]
     practice: Mapped[bool] = mapped_column(Boolean)
+    catch: Mapped[bool] = mapped_column(Boolean, default=False, server_default="0")
 
 
 class Response(Base):

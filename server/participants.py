@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import hashlib
 import secrets
+from dataclasses import dataclass
 from datetime import timedelta
 
 from sqlalchemy import func, or_, select, update
@@ -17,6 +19,19 @@ from server.schedule import between_cells, schedule
 from server.schemas import ParticipantPublic, TrialPublic
 
 
+@dataclass(frozen=True)
+class Arrival:
+    """What a new participant brings: the panel's parameters and where they come from."""
+
+    panel: dict[str, str]
+    user_agent: str
+    address: str
+
+    @property
+    def device(self) -> str:
+        return hashlib.sha256(f"{self.address}|{self.user_agent}".encode()).hexdigest()[:32]
+
+
 def find_participant(session: Session, token: str) -> Participant:
     participant = session.scalar(select(Participant).where(Participant.token == token))
     if participant is None:
@@ -25,7 +40,7 @@ def find_participant(session: Session, token: str) -> Participant:
 
 
 def start_or_resume(
-    session: Session, served: Served, client_id: str, user_agent: str, panel: dict[str, str]
+    session: Session, served: Served, client_id: str, arrival: Arrival
 ) -> Participant:
     """The participant of `client_id` in this experiment (any version), created if new.
 
@@ -39,7 +54,7 @@ def start_or_resume(
     _refuse_participants_of_excluded(session, served.design, client_id)
     session.commit()  # end the read: the assignment transaction must begin with its lock
     try:
-        participant = _create(session, served, experiment_id, client_id, user_agent, panel)
+        participant = _create(session, served, experiment_id, client_id, arrival)
         session.commit()
         return participant
     except IntegrityError:  # the same client started twice at once: keep the first
@@ -81,8 +96,7 @@ def _create(
     served: Served,
     experiment_id: int,
     client_id: str,
-    user_agent: str,
-    panel: dict[str, str],
+    arrival: Arrival,
 ) -> Participant:
     design = served.design
     # Taking the experiment row's write lock first serialises assignments (SQLite and PostgreSQL)
@@ -99,8 +113,9 @@ def _create(
         client_id=client_id,
         seed=seed,
         between=between,
-        user_agent=user_agent[:512],
-        panel=panel,
+        user_agent=arrival.user_agent[:512],
+        panel=arrival.panel,
+        device=arrival.device,
         completion_code=design.completion_code or secrets.token_hex(4).upper(),
     )
     session.add(participant)
@@ -113,6 +128,7 @@ def _create(
             stimulus=planned.stimulus,
             levels=planned.levels,
             practice=planned.practice,
+            catch=planned.catch,
         )
         for planned in schedule(design, seed, between)
     )
@@ -159,7 +175,7 @@ def trial_count(session: Session, participant: Participant) -> int:
 
 def public_state(session: Session, participant: Participant, design: Design) -> ParticipantPublic:
     """What the participant's page needs to run or resume the session."""
-    files = {stimulus.id: stimulus.file for stimulus in design.stimuli + design.practice.stimuli}
+    files = {stimulus.id: stimulus.file for stimulus in design.every_stimulus}
     trials = session.scalars(
         select(Trial).where(Trial.participant_id == participant.id).order_by(Trial.index)
     ).all()

@@ -22,6 +22,7 @@ class PlannedTrial:
     stimulus: str
     levels: dict[str, str]
     practice: bool
+    catch: bool = False
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -51,17 +52,29 @@ def schedule(
     if design.practice.shuffle:
         rng.shuffle(practice)
     mine = [s for s in design.stimuli if all(s.levels.get(k) == v for k, v in between.items())]
-    trials = [_trial(i, 0, stimulus, True) for i, stimulus in enumerate(practice)]
+    main: list[tuple[int, Stimulus, bool]] = []
     for number, group in enumerate(_block_sequence(design, mine, rng), start=1):
         order = list(group)
         if design.blocks.shuffle:
             rng.shuffle(order)
-        trials += [_trial(len(trials) + i, number, s, False) for i, s in enumerate(order)]
+        main += [(number, stimulus, False) for stimulus in order]
+    for catch in design.catch_trials:  # each at a random place among the main trials
+        place = rng.randrange(len(main) + 1)
+        block = main[max(place - 1, 0)][0] if main else 1
+        main.insert(place, (block, catch, True))
+    trials = [_trial(i, 0, stimulus, practice=True) for i, stimulus in enumerate(practice)]
+    offset = len(trials)
+    trials += [
+        _trial(offset + i, block, stimulus, practice=False, catch=catch)
+        for i, (block, stimulus, catch) in enumerate(main)
+    ]
     return trials
 
 
-def _trial(index: int, block: int, stimulus: Stimulus, practice: bool) -> PlannedTrial:
-    return PlannedTrial(index, block, stimulus.id, dict(stimulus.levels), practice)
+def _trial(
+    index: int, block: int, stimulus: Stimulus, *, practice: bool, catch: bool = False
+) -> PlannedTrial:
+    return PlannedTrial(index, block, stimulus.id, dict(stimulus.levels), practice, catch)
 
 
 def _checked_between(design: Design, between: dict[str, str]) -> dict[str, str]:

@@ -82,7 +82,7 @@ def test_schedule_prints_the_documented_json():
     assert [p["participant"] for p in participants] == [1, 2, 3]
     assert [p["between"]["character"] for p in participants] == ["SD", "KB", "CP"]
     trial = participants[0]["trials"][0]
-    assert set(trial) == {"index", "block", "stimulus", "levels", "practice"}
+    assert set(trial) == {"index", "block", "stimulus", "levels", "practice", "catch"}
     again = json.loads(
         perceptlab(
             "schedule",
@@ -138,10 +138,23 @@ def test_analyze_slug_runs_the_designs_analysis_on_stored_responses(tmp_path):
                     "rt_ms": 600,
                     "plays": 1,
                     "idempotency_key": uuid.uuid4().hex,
+                    "rating_enabled_at": "2026-12-14T10:00:01.000Z",
                 }
                 assert client.post(
                     f"/api/participants/{state['token']}/responses", json=body
                 ).is_success
+            assert client.post(f"/api/participants/{state['token']}/complete").is_success
+        # A seventh participant leaves after two trials: excluded, with the reason said.
+        quitter = client.post("/api/e/demo/participants", json={"client_id": "quitter-1"}).json()
+        for index in (0, 1):
+            body = {
+                "trial_index": index,
+                "value": 4,
+                "rt_ms": 600,
+                "plays": 1,
+                "idempotency_key": uuid.uuid4().hex,
+            }
+            assert client.post(f"/api/participants/{quitter['token']}/responses", json=body)
     result = perceptlab(
         "analyze", "demo", "--format", "json", env={**os.environ, "DATABASE_URL": url}
     )
@@ -154,6 +167,7 @@ def test_analyze_slug_runs_the_designs_analysis_on_stored_responses(tmp_path):
     assert (anova["duration"]["df1"], anova["duration"]["df2"]) == (1, 5)
     assert {row["effect"] for row in report["posthoc"]} == {"profile"}
     assert {row["adjust"] for row in report["posthoc"]} == {"bonferroni"}
+    assert [entry["reason"] for entry in report["excluded"]] == ["session not completed"]
 
 
 def test_mturk_question_prints_the_external_question_xml():

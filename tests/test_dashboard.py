@@ -33,6 +33,7 @@ def take_part(client, slug, answers=True):
                 "rt_ms": 500,
                 "plays": 1,
                 "idempotency_key": uuid.uuid4().hex,
+                "rating_enabled_at": "2026-12-14T10:00:00Z",
             }
             assert client.post(
                 f"/api/participants/{state['token']}/responses", json=body

@@ -16,6 +16,7 @@ from fastapi.responses import HTMLResponse, RedirectResponse, Response
 from server.dashboard import summaries, summary
 from server.deps import RegistryDep, ServedDep, SessionDep
 from server.errors import ApiError
+from server.exclusions import screened_data
 from server.export import export_rows, to_csv, to_json
 from server.routes.pages import templates
 
@@ -79,27 +80,24 @@ def export(served: ServedDep, session: SessionDep, fmt: str) -> Response:
 
 @router.get("/e/{slug}/report", response_class=HTMLResponse, dependencies=[Admin])
 def report(served: ServedDep, session: SessionDep) -> HTMLResponse:
-    """The analysis the design declares, on the stored responses (practice left out)."""
-    import pandas as pd
-
+    """The analysis the design declares, on the responses its exclusion rules keep."""
     from analysis.report import to_html
     from analysis.result import analyze
 
     plan = served.design.analysis
     if plan is None:
         raise ApiError(404, "analysis", "this design declares no analysis section", "not_found")
-    columns, rows = export_rows(session, served.design.slug)
-    frame = pd.DataFrame(rows, columns=columns)
-    frame = frame[~frame["practice"].astype(bool)]
+    screened = screened_data(session, served.design.slug)
     try:
         result = analyze(
-            frame,
+            screened.data,
             plan.dv,
             "participant",
             plan.within,
             plan.between,
             posthoc=plan.posthoc,
             adjust=plan.adjust,
+            exclusions_report=screened.excluded,
         )
     except ValueError as error:
         raise ApiError(409, "analysis", f"cannot analyse yet: {error}", "conflict") from None

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Annotated
 
-from fastapi import APIRouter, Header
+from fastapi import APIRouter, Header, Request
 
 from server.deps import (
     ParticipantDep,
@@ -13,7 +13,7 @@ from server.deps import (
     ServedDep,
     SessionDep,
 )
-from server.participants import public_state, start_or_resume
+from server.participants import Arrival, public_state, start_or_resume
 from server.responses import add_event, complete, save_response
 from server.schemas import (
     CompletionPublic,
@@ -29,6 +29,7 @@ router = APIRouter(prefix="/api")
 
 @router.post("/e/{slug}/participants", response_model=ParticipantPublic)
 def start(
+    request: Request,
     body: ParticipantCreate,
     served: ServedDep,
     session: SessionDep,
@@ -36,7 +37,9 @@ def start(
     user_agent: Annotated[str, Header()] = "",
 ) -> ParticipantPublic:
     """Start a session, or resume the one this client already has in this experiment."""
-    participant = start_or_resume(session, served, body.client_id, user_agent, body.panel)
+    address = request.client.host if request.client else ""
+    arrival = Arrival(panel=body.panel, user_agent=user_agent, address=address)
+    participant = start_or_resume(session, served, body.client_id, arrival)
     return public_state(session, participant, registry.design_of(participant.version_id, session))
 
 

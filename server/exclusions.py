@@ -1,0 +1,86 @@
+"""Screening participants by the design's exclusion rules before an analysis.
+
+Nothing is deleted: the rules pick the rows the analysis uses and report who was left out and
+why. Practice and catch trials are never analysed themselves.
+"""
+
+from __future__ import annotations
+
+import statistics
+from dataclasses import dataclass
+
+import pandas as pd
+from sqlalchemy import select
+from sqlalchemy.orm import Session
+
+from server.design import Design, Exclusions
+from server.export import export_rows, latest_design
+from server.models import Experiment, ExperimentVersion, Participant
+
+
+@dataclass
+class Screened:
+    design: Design
+    data: pd.DataFrame  # main trials of the participants kept
+    excluded: list[dict]  # {"participant", "reason"}
+
+
+def screened_data(session: Session, slug: str) -> Screened:
+    """The experiment's analysable responses under its newest design's exclusion rules."""
+    design = latest_design(session, slug)
+    columns, rows = export_rows(session, slug)
+    rules = design.analysis.exclusions if design.analysis else Exclusions()
+    people = _participants(session, slug)
+    by_participant: dict[int, list[dict]] = {}
+    for row in rows:
+        by_participant.setdefault(row["participant"], []).append(row)
+    answers = {catch.id: catch for catch in design.catch_trials}
+    excluded, devices = [], {}
+    for number in sorted(people):
+        reasons = _reasons(people[number], by_participant.get(number, []), rules, answers, devices)
+        if reasons:
+            excluded.append({"participant": number, "reason": "; ".join(reasons)})
+    left_out = {entry["participant"] for entry in excluded}
+    kept = [
+        row
+        for row in rows
+        if row["participant"] not in left_out and not row["practice"] and not row["catch"]
+    ]
+    return Screened(design, pd.DataFrame(kept, columns=columns), excluded)
+
+
+def _participants(session: Session, slug: str) -> dict[int, Participant]:
+    query = (
+        select(Participant).join(ExperimentVersion).join(Experiment).where(Experiment.slug == slug)
+    )
+    return {participant.id: participant for participant in session.scalars(query)}
+
+
+def _reasons(participant, rows, rules: Exclusions, answers, devices: dict) -> list[str]:
+    reasons = []
+    main = [row for row in rows if not row["practice"] and not row["catch"]]
+    if rules.completed_only and participant.completed_at is None:
+        reasons.append("session not completed")
+    if rules.max_failed_catch is not None:
+        failed = sum(
+            1
+            for row in rows
+            if row["catch"]
+            and abs(row["response"] - answers[row["stimulus"]].answer)
+            > answers[row["stimulus"]].tolerance
+        )
+        if failed > rules.max_failed_catch:
+            reasons.append(f"failed {failed} catch trial(s)")
+    if rules.require_played and any(row["rating_enabled_at"] is None for row in main):
+        reasons.append("rated a clip that had not played to its end")
+    if rules.min_median_rt_ms is not None and main:
+        median = statistics.median(row["rt_ms"] for row in main)
+        if median < rules.min_median_rt_ms:
+            reasons.append(f"median rt {median:.0f} ms is below {rules.min_median_rt_ms:.0f} ms")
+    if rules.zero_variance and len(main) > 1 and len({row["response"] for row in main}) == 1:
+        reasons.append("the same rating on every trial")
+    if rules.same_device and participant.device:
+        first = devices.setdefault(participant.device, participant.id)
+        if first != participant.id:
+            reasons.append(f"same device as participant {first}")
+    return reasons
