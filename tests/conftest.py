@@ -90,7 +90,7 @@ def build_design_clips(yaml_path: Path) -> None:
     design = loaded.design
     specs = [
         ClipSpec(s.id, s.file, dict(s.levels), dict(s.make))
-        for s in [*design.stimuli, *design.practice.stimuli]
+        for s in design.every_stimulus
     ]
     clips = design.clips
     build_clips(
