@@ -180,6 +180,13 @@ class Exclusions(Strict):
     same_device: bool = False
 
 
+class Calibration(Strict):
+    """Clips at a physical size: the participant matches a credit card drawn on the screen,
+    which gives pixels per centimetre; each clip is then shown `clip_width_cm` wide."""
+
+    clip_width_cm: float = Field(gt=0, le=100)
+
+
 class Analysis(Strict):
     """The analysis the experimenter declares in advance (run by `perceptlab analyze SLUG`)."""
 
@@ -213,6 +220,7 @@ class Design(Strict):
     practice: Practice = Practice()
     catch_trials: list[CatchTrial] = Field(default_factory=list, max_length=100)
     clips: Clips = Clips()
+    calibration: Calibration | None = None
     analysis: Analysis | None = None
     recruitment: Literal["link", "prolific", "mturk", "custom"] = "link"
     custom_panel: CustomPanel | None = None

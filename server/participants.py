@@ -198,4 +198,5 @@ def public_state(session: Session, participant: Participant, design: Design) -> 
         next_index=next((t.index for t in trials if t.index not in done), None),
         completed=participant.completed_at is not None,
         completion_code=participant.completion_code if participant.completed_at else None,
+        calibration=participant.calibration,
     )

@@ -36,6 +36,16 @@ class TrialPublic(BaseModel):
     clip_url: str
 
 
+class CalibrationCreate(Input):
+    """The screen as the participant's card match measured it."""
+
+    px_per_cm: float = Field(ge=5, le=500, allow_inf_nan=False)
+    screen_width: int = Field(ge=1, le=100_000)
+    screen_height: int = Field(ge=1, le=100_000)
+    device_pixel_ratio: float = Field(gt=0, le=20, allow_inf_nan=False)
+    browser: str = Field("", max_length=512)
+
+
 class ParticipantPublic(BaseModel):
     token: str
     experiment: str
@@ -45,6 +55,7 @@ class ParticipantPublic(BaseModel):
     next_index: int | None
     completed: bool
     completion_code: str | None
+    calibration: dict[str, Any] | None = None
 
 
 class ResponseCreate(Input):

@@ -16,6 +16,7 @@ from server.deps import (
 from server.participants import Arrival, public_state, start_or_resume
 from server.responses import add_event, complete, save_response
 from server.schemas import (
+    CalibrationCreate,
     CompletionPublic,
     EventCreate,
     ParticipantCreate,
@@ -64,6 +65,13 @@ def respond(
 @router.post("/participants/{token}/events", status_code=204)
 def event(body: EventCreate, participant: ParticipantDep, session: SessionDep) -> None:
     add_event(session, participant, body)
+
+
+@router.post("/participants/{token}/calibration", status_code=204)
+def calibrate(body: CalibrationCreate, participant: ParticipantDep, session: SessionDep) -> None:
+    """Store the screen's pixels per centimetre (a repeat replaces it)."""
+    participant.calibration = body.model_dump()
+    session.commit()
 
 
 @router.post("/participants/{token}/complete", response_model=CompletionPublic)

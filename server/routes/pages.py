@@ -37,6 +37,7 @@ def experiment(request: Request, served: ServedDep) -> HTMLResponse:
         "playback": design.playback.model_dump(mode="json"),
         "has_practice": bool(design.practice.stimuli),
         "has_consent": bool(design.consent.strip()),
+        "calibration": design.calibration.model_dump() if design.calibration else None,
         "recruitment": design.recruitment,
         "id_param": id_param,
         "panel_params": params,

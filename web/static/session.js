@@ -119,6 +119,7 @@ async function start() {
 function resume() {
   const index = nextIndex();
   if (session.state.completed || index === null) return finish();
+  if (config.calibration && !session.state.calibration) return calibrate();
   recordEvent("resumed", { at_trial: index });
   runTrial(index);
 }
@@ -141,7 +142,54 @@ async function agree() {
     return fail(`Could not start: ${error.message}. Please reload the page.`);
   }
   if (session.state.completed || nextIndex() === null) return finish();
+  if (config.calibration && !session.state.calibration) return calibrate();
   show("instructions");
+}
+
+// A card of ISO/IEC 7810 ID-1 size, 85.60 mm wide, resized until it matches a real one.
+const CARD_CM = 8.56;
+
+function calibrate() {
+  session.cardWidth = session.cardWidth || 324; // 8.56 cm at the nominal 96 CSS px per inch
+  $("card").style.setProperty("--card-width", `${session.cardWidth}px`);
+  show("calibration");
+}
+
+function resizeCard(event) {
+  const step = { ArrowRight: 1, ArrowUp: 1, ArrowLeft: -1, ArrowDown: -1 }[event.key];
+  if (!step) return false;
+  session.cardWidth = Math.min(2000, Math.max(100, session.cardWidth + step * (event.shiftKey ? 10 : 1)));
+  $("card").style.setProperty("--card-width", `${session.cardWidth}px`);
+  return true;
+}
+
+async function calibrationDone() {
+  const body = {
+    px_per_cm: session.cardWidth / CARD_CM,
+    screen_width: window.screen.width,
+    screen_height: window.screen.height,
+    device_pixel_ratio: window.devicePixelRatio,
+    browser: navigator.userAgent,
+  };
+  try {
+    await api(`/api/participants/${session.state.token}/calibration`, {
+      method: "POST",
+      body: JSON.stringify(body),
+    });
+  } catch (error) {
+    return fail(`Could not save the screen size: ${error.message}. Please reload the page.`);
+  }
+  session.state.calibration = body;
+  show("instructions");
+}
+
+// Clips at the design's physical width, once the screen is calibrated.
+function scaleClip(video) {
+  if (!config.calibration || !session.state.calibration) return;
+  const width = config.calibration.clip_width_cm * session.state.calibration.px_per_cm;
+  video.style.width = `${width}px`;
+  video.style.maxWidth = "none";
+  video.style.height = "auto";
 }
 
 function beginTrials() {
@@ -169,6 +217,7 @@ async function runTrial(index) {
   $("rating").classList.add("disabled");
   clips.prefetch(trials.slice(index + 1, index + 3).map((t) => t.clip_url));
   const video = $("clip");
+  scaleClip(video);
   try {
     const objectUrl = await clips.load(trial.clip_url);
     await setSource(video, objectUrl);
@@ -323,6 +372,10 @@ function onKey(event) {
     }
     return;
   }
+  if (screen === "calibration" && resizeCard(event)) {
+    event.preventDefault();
+    return;
+  }
   // Enter (or Space) on a page with a primary button presses it, wherever the focus is.
   const primary = document.querySelector(`#screen-${screen} button.primary`);
   const onButton = event.target instanceof HTMLButtonElement;
@@ -338,6 +391,7 @@ function setUp() {
   $("question").textContent = config.scale.question;
   $("consent-agree").addEventListener("click", agree);
   $("instructions-start").addEventListener("click", beginTrials);
+  $("calibration-done").addEventListener("click", calibrationDone);
   $("interlude-continue").addEventListener("click", () => runTrial(session.pendingIndex));
   $("clip").addEventListener("ended", clipEnded);
   $("clip").addEventListener("click", play);

@@ -1,0 +1,166 @@
+"""Security headers, a rate limit on session starts, and tokens kept out of the access log.
+
+`install_security(app, settings)` adds all three. The pages load scripts, styles and clips only
+from this server (clips play from blob: URLs made of fetched files), so the Content-Security-
+Policy allows nothing else; `frame-ancestors` (and `form-action`, for the MTurk-style form POST
+back to the panel) name only the configured panel origins.
+
+The rate limit is a token bucket per client address, in memory: with several workers each has its
+own buckets, and behind a reverse proxy the address is the proxy's unless uvicorn runs with
+`--proxy-headers` (then it is the participant's).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import re
+import threading
+import time
+from typing import Any
+
+from fastapi import FastAPI, Request
+from fastapi.responses import JSONResponse
+from pydantic import Field
+from pydantic_settings import BaseSettings, SettingsConfigDict
+
+_STARTS = re.compile(r"^/api/e/[^/]+/participants/?$")
+_TOKEN_IN_PATH = re.compile(r"(/participants/)[A-Za-z0-9_-]{16,}")
+
+
+class SecuritySettings(BaseSettings):
+    """Read from PERCEPTLAB_* variables; the app's Settings may carry the same names instead."""
+
+    model_config = SettingsConfigDict(env_prefix="PERCEPTLAB_", env_file=".env", extra="ignore")
+
+    frame_ancestors: list[str] = Field(
+        default_factory=list,
+        description="Origins allowed to frame the pages, e.g. the panel's "
+        '["https://panel.example"]; the server itself always may.',
+    )
+    session_starts_per_minute: float = Field(60, gt=0)
+    session_start_burst: int = Field(30, ge=1)
+    rate_limit_exempt: list[str] = Field(
+        default_factory=list, description="Client addresses never rate limited."
+    )
+
+
+def install_security(
+    app: FastAPI, settings: Any = None, security: SecuritySettings | None = None
+) -> None:
+    """Add the headers, the rate limit and the log filter (once, however often it is called)."""
+    if getattr(app.state, "security_installed", False):
+        return
+    security = security or _from(settings)
+    limiter = StartLimiter(security.session_starts_per_minute, security.session_start_burst)
+    headers = security_headers(security.frame_ancestors)
+    exempt = set(security.rate_limit_exempt)
+
+    async def middleware(request: Request, call_next):
+        address = request.client.host if request.client else "unknown"
+        if request.method == "POST" and _STARTS.match(request.url.path) and address not in exempt:
+            wait = limiter.take(address)
+            if wait:
+                return _too_many(wait, headers)
+        response = await call_next(request)
+        for name, value in headers.items():
+            response.headers.setdefault(name, value)
+        return response
+
+    app.middleware("http")(middleware)
+    app.state.security_installed, app.state.start_limiter = True, limiter
+    redact_tokens_in_access_log()
+
+
+def _from(settings: Any) -> SecuritySettings:
+    """The environment's security settings, overridden by any the app's Settings declares."""
+    security = SecuritySettings()
+    names = set(SecuritySettings.model_fields)
+    given = {name: getattr(settings, name) for name in names if hasattr(settings, name)}
+    return security.model_copy(update=given) if given else security
+
+
+def security_headers(frame_ancestors: list[str]) -> dict[str, str]:
+    panels = " ".join(origin.rstrip("/") for origin in frame_ancestors)
+    ancestors = f"'self' {panels}".strip()
+    policy = "; ".join(
+        [
+            "default-src 'self'",
+            "script-src 'self'",
+            "style-src 'self'",
+            "img-src 'self' data:",
+            "media-src 'self' blob:",
+            "connect-src 'self'",
+            "object-src 'none'",
+            "base-uri 'none'",
+            f"form-action {ancestors}",
+            f"frame-ancestors {ancestors}",
+        ]
+    )
+    return {
+        "Content-Security-Policy": policy,
+        "X-Content-Type-Options": "nosniff",
+        # The page's URL may carry panel ids (PROLIFIC_PID, workerId): never send it elsewhere.
+        "Referrer-Policy": "no-referrer",
+        "Cross-Origin-Opener-Policy": "same-origin",
+        "Permissions-Policy": "camera=(), microphone=(), geolocation=()",
+    }
+
+
+def _too_many(wait_s: float, headers: dict[str, str]) -> JSONResponse:
+    message = f"too many sessions started from this address; try again in {math.ceil(wait_s)} s"
+    body = {"detail": [{"loc": ["client"], "msg": message, "type": "rate_limited"}]}
+    return JSONResponse(
+        body, status_code=429, headers={**headers, "Retry-After": str(math.ceil(wait_s))}
+    )
+
+
+class StartLimiter:
+    """A token bucket per address: `burst` starts at once, then `per_minute` on average."""
+
+    MAX_ADDRESSES = 50_000  # beyond this, full buckets are forgotten (they hold no state)
+
+    def __init__(self, per_minute: float, burst: int) -> None:
+        self.rate, self.burst = per_minute / 60.0, float(burst)
+        self.buckets: dict[str, tuple[float, float]] = {}  # address -> (tokens, at)
+        self.lock = threading.Lock()
+
+    def take(self, address: str, now: float | None = None) -> float:
+        """0 if a start is allowed (and counted), else the seconds until one will be."""
+        now = time.monotonic() if now is None else now
+        with self.lock:
+            tokens, at = self.buckets.get(address, (self.burst, now))
+            tokens = min(self.burst, tokens + (now - at) * self.rate)
+            if tokens < 1:
+                self.buckets[address] = (tokens, now)
+                return (1 - tokens) / self.rate
+            self.buckets[address] = (tokens - 1, now)
+            if len(self.buckets) > self.MAX_ADDRESSES:
+                self._forget_full(now)
+            return 0.0
+
+    def _forget_full(self, now: float) -> None:
+        for address, (tokens, at) in list(self.buckets.items()):
+            if tokens + (now - at) * self.rate >= self.burst:
+                del self.buckets[address]
+
+
+class RedactTokens(logging.Filter):
+    """Participant tokens are credentials: the access log shows `/participants/…` instead."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        if isinstance(record.args, tuple):
+            record.args = tuple(
+                _TOKEN_IN_PATH.sub(r"\1…", arg) if isinstance(arg, str) else arg
+                for arg in record.args
+            )
+        if isinstance(record.msg, str):
+            record.msg = _TOKEN_IN_PATH.sub(r"\1…", record.msg)
+        return True
+
+
+def redact_tokens_in_access_log() -> None:
+    for name in ("uvicorn.access", "uvicorn.error"):
+        logger = logging.getLogger(name)
+        if not any(isinstance(f, RedactTokens) for f in logger.filters):
+            logger.addFilter(RedactTokens())
