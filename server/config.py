@@ -25,6 +25,9 @@ class Settings(BaseSettings):
     admin_token: str | None = None
     environment: Literal["development", "production"] = "development"
     max_body_bytes: int = 64_000
+    clip_base_url: str | None = Field(
+        None, description="Serve clips from here (a CDN or bucket) as BASE/{slug}/{file}."
+    )
 
     def check_production(self) -> None:
         """Refuse to serve participants in production with no admin token or a known one."""

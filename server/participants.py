@@ -173,8 +173,14 @@ def trial_count(session: Session, participant: Participant) -> int:
     return session.scalar(select(func.count()).where(Trial.participant_id == participant.id))
 
 
-def public_state(session: Session, participant: Participant, design: Design) -> ParticipantPublic:
-    """What the participant's page needs to run or resume the session."""
+def public_state(
+    session: Session, participant: Participant, design: Design, clip_base: str | None = None
+) -> ParticipantPublic:
+    """What the participant's page needs to run or resume the session.
+
+    Clips come from the app (`/e/{slug}/clips/...`) unless `clip_base` names another place.
+    """
+    base = f"{clip_base.rstrip('/')}/{design.slug}" if clip_base else f"/e/{design.slug}/clips"
     files = {stimulus.id: stimulus.file for stimulus in design.every_stimulus}
     trials = session.scalars(
         select(Trial).where(Trial.participant_id == participant.id).order_by(Trial.index)
@@ -190,7 +196,7 @@ def public_state(session: Session, participant: Participant, design: Design) -> 
                 index=trial.index,
                 block=trial.block,
                 practice=trial.practice,
-                clip_url=f"/e/{design.slug}/clips/{files[trial.stimulus]}",
+                clip_url=f"{base}/{files[trial.stimulus]}",
             )
             for trial in trials
         ],

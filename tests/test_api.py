@@ -190,3 +190,15 @@ def test_a_slider_value_must_lie_within_its_range(client):
     assert answer(client, state, 0, value=100.5).status_code == 422
     assert answer(client, state, 0, value=73.0, plays=3).status_code == 200  # replays allowed
     assert answer(client, state, 1, value=50, plays=4).status_code == 422  # max_plays is 3
+
+
+def test_clips_can_come_from_a_configured_base_url(settings):
+    from fastapi.testclient import TestClient
+
+    from server.app import create_app
+
+    settings = settings.model_copy(update={"clip_base_url": "https://cdn.example.org/clips/"})
+    with TestClient(create_app(settings)) as cdn_client:
+        state = start(cdn_client)
+    assert state["trials"][0]["clip_url"].startswith("https://cdn.example.org/clips/demo/")
+    assert state["trials"][0]["clip_url"].endswith(".mp4")

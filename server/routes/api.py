@@ -41,14 +41,18 @@ def start(
     address = request.client.host if request.client else ""
     arrival = Arrival(panel=body.panel, user_agent=user_agent, address=address)
     participant = start_or_resume(session, served, body.client_id, arrival)
-    return public_state(session, participant, registry.design_of(participant.version_id, session))
+    design = registry.design_of(participant.version_id, session)
+    return public_state(session, participant, design, request.app.state.settings.clip_base_url)
 
 
 @router.get("/participants/{token}", response_model=ParticipantPublic)
 def state(
-    participant: ParticipantDep, design: ParticipantDesignDep, session: SessionDep
+    request: Request,
+    participant: ParticipantDep,
+    design: ParticipantDesignDep,
+    session: SessionDep,
 ) -> ParticipantPublic:
-    return public_state(session, participant, design)
+    return public_state(session, participant, design, request.app.state.settings.clip_base_url)
 
 
 @router.post("/participants/{token}/responses", response_model=ResponsePublic)
