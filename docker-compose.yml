@@ -1,4 +1,7 @@
-# perceptlab with PostgreSQL 16: `docker compose up`, then open http://localhost:8000/e/demo
+# perceptlab with PostgreSQL 16:
+#   PERCEPTLAB_ADMIN_TOKEN=$(python3 -c 'import secrets; print(secrets.token_urlsafe(32))') \
+#     docker compose up
+# then open http://localhost:8000/e/demo (participants) and http://localhost:8000/admin/login.
 services:
   app:
     build: .
@@ -7,6 +10,11 @@ services:
     environment:
       DATABASE_URL: postgresql+psycopg://perceptlab:perceptlab@db:5432/perceptlab
       PERCEPTLAB_EXPERIMENTS_DIR: /app/experiments
+      PERCEPTLAB_ENVIRONMENT: production
+      # Required: the app refuses to start in production without a real token.
+      PERCEPTLAB_ADMIN_TOKEN: ${PERCEPTLAB_ADMIN_TOKEN:-}
+      # Optional: serve clips from a CDN or bucket as BASE/{slug}/{file}.
+      PERCEPTLAB_CLIP_BASE_URL: ${PERCEPTLAB_CLIP_BASE_URL:-}
       WORKERS: "4"
     volumes:
       - ./experiments:/app/experiments:ro
