@@ -57,6 +57,8 @@ def install_security(
     exempt = set(security.rate_limit_exempt)
 
     async def middleware(request: Request, call_next):
+        if "\x00" in request.url.path:  # no file or slug has one; the OS refuses it with a crash
+            return _refused("path", "the path contains a NUL character", 400, headers)
         address = request.client.host if request.client else "unknown"
         if request.method == "POST" and _STARTS.match(request.url.path) and address not in exempt:
             wait = limiter.take(address)
@@ -109,10 +111,15 @@ def security_headers(frame_ancestors: list[str]) -> dict[str, str]:
 
 def _too_many(wait_s: float, headers: dict[str, str]) -> JSONResponse:
     message = f"too many sessions started from this address; try again in {math.ceil(wait_s)} s"
-    body = {"detail": [{"loc": ["client"], "msg": message, "type": "rate_limited"}]}
-    return JSONResponse(
-        body, status_code=429, headers={**headers, "Retry-After": str(math.ceil(wait_s))}
-    )
+    retry = {"Retry-After": str(math.ceil(wait_s))}
+    return _refused("client", message, 429, {**headers, **retry}, kind="rate_limited")
+
+
+def _refused(
+    field: str, message: str, status: int, headers: dict[str, str], kind: str = "invalid"
+) -> JSONResponse:
+    body = {"detail": [{"loc": [field], "msg": message, "type": kind}]}
+    return JSONResponse(body, status_code=status, headers=headers)
 
 
 class StartLimiter:
