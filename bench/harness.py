@@ -86,7 +86,7 @@ class ServerProcess:
         self.url = f"http://127.0.0.1:{self.port}"
         self.process: subprocess.Popen | None = None
 
-    def start(self, timeout_s: float = 30) -> None:
+    def start(self, timeout_s: float = 60) -> None:
         command = [sys.executable, "-m", "server.cli", "serve", "--port", str(self.port)]
         command += ["--experiments", str(self.experiments), "--workers", str(self.workers)]
         env = {
@@ -109,8 +109,13 @@ class ServerProcess:
                 if httpx.get(self.url + "/", timeout=1).status_code == 200:
                     return
             except httpx.HTTPError:
+                if self.process.poll() is not None:
+                    break  # it exited: say why below
                 time.sleep(0.1)
-        raise RuntimeError(f"the server did not start within {timeout_s} s")
+        raise RuntimeError(
+            f"the server did not start within {timeout_s} s:\n"
+            + self.log.read_text(errors="replace")[-3000:]
+        )
 
     def kill(self) -> None:
         os.killpg(self.process.pid, signal.SIGKILL)

@@ -47,8 +47,12 @@ class LoggedServer(LiveServer):
                 if httpx.get(self.url + "/", timeout=1).status_code == 200:
                     return
             except httpx.HTTPError:
+                if self.process.poll() is not None:
+                    break  # it exited: say why below
                 time.sleep(0.1)
-        raise RuntimeError("the server did not start within 30 s")
+        raise RuntimeError(
+            "the server did not start within 30 s:\n" + self.log.read_text(errors="replace")[-3000:]
+        )
 
     def kill(self) -> None:
         self.process.kill()  # SIGKILL: no shutdown, no flush, connections cut mid-request
