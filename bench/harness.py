@@ -93,6 +93,7 @@ class ServerProcess:
             **os.environ,
             "DATABASE_URL": self.database_url,
             "PERCEPTLAB_EXPERIMENTS_DIR": str(self.experiments),
+            "PERCEPTLAB_RATE_LIMIT_EXEMPT": '["127.0.0.1"]',  # every bot comes from loopback
         }
         with self.log.open("ab") as out:
             self.process = subprocess.Popen(

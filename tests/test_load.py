@@ -34,6 +34,12 @@ class LoggedServer(LiveServer):
         super().__init__(database_url, experiments)
         self.log = log
 
+    @property
+    def env(self) -> dict[str, str]:
+        # Every bot starts from 127.0.0.1: the per-address limit on session starts would
+        # throttle the run, not protect it.
+        return {**super().env, "PERCEPTLAB_RATE_LIMIT_EXEMPT": '["127.0.0.1"]'}
+
     def start(self) -> None:
         command = [sys.executable, "-m", "server.cli", "serve", "--port", str(self.port)]
         command += ["--experiments", str(self.experiments)]
