@@ -1,0 +1,192 @@
+"""Benchmark: saving a response through perceptlab against a bare FastAPI endpoint doing the same
+single insert and commit on the same database, in the same run; prints throughput, latency and
+the ratio (goal: perceptlab >= 0.7 of the bare endpoint's responses/s).
+
+    .venv/bin/python bench/server.py [--database postgresql|sqlite] [--concurrency 10]
+                                     [--rounds 3]
+
+Both servers are uvicorn processes (one worker each) on loopback, loaded in turn (the order
+alternates per round) by the same async httpx client: C workers, each answering its own
+participant's 48 trials in order. perceptlab also checks the token, the scale, the due trial and
+the idempotency key, which is what the ratio prices.
+"""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+import uuid
+from pathlib import Path
+
+import httpx
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from harness import ROOT, ServerProcess, design_folder, free_port, fresh_database  # noqa: E402
+from sqlalchemy import select  # noqa: E402
+
+from server.db import make_engine  # noqa: E402
+from server.models import Participant, Trial  # noqa: E402
+
+SLUG, TRIALS = "load-48", 48
+
+
+def body(index: int) -> dict:
+    key = uuid.uuid4().hex
+    return {"trial_index": index, "value": 50.0, "rt_ms": 800.0, "plays": 1, "idempotency_key": key}
+
+
+async def load(requests: list[list[tuple[str, dict]]]) -> tuple[float, list[float]]:
+    """Each inner list is one worker's requests, sent in order; (elapsed s, latencies ms)."""
+    latencies: list[float] = []
+    limits = httpx.Limits(max_connections=len(requests))
+    async with httpx.AsyncClient(limits=limits, timeout=30) as client:
+
+        async def worker(queue: list[tuple[str, dict]]) -> None:
+            for url, sent in queue:
+                started = time.perf_counter()
+                reply = await client.post(url, json=sent)
+                latencies.append((time.perf_counter() - started) * 1000)
+                reply.raise_for_status()
+
+        started = time.perf_counter()
+        await asyncio.gather(*(worker(queue) for queue in requests))
+    return time.perf_counter() - started, latencies
+
+
+def start_participants(url: str, count: int) -> list[str]:
+    tokens = []
+    for _ in range(count):
+        reply = httpx.post(f"{url}/api/e/{SLUG}/participants", json={"client_id": uuid.uuid4().hex})
+        reply.raise_for_status()
+        tokens.append(reply.json()["token"])
+    return tokens
+
+
+def perceptlab_requests(url: str, tokens: list[str]) -> list[list[tuple[str, dict]]]:
+    return [
+        [(f"{url}/api/participants/{token}/responses", body(i)) for i in range(TRIALS)]
+        for token in tokens
+    ]
+
+
+def bare_requests(url: str, database_url: str, tokens: list[str]) -> list[list[tuple[str, dict]]]:
+    engine = make_engine(database_url)
+    queues = []
+    with engine.connect() as connection:
+        for token in tokens:
+            rows = connection.execute(
+                select(Participant.id, Trial.id, Trial.index)
+                .join(Trial, Trial.participant_id == Participant.id)
+                .where(Participant.token == token)
+                .order_by(Trial.index)
+            ).all()
+            queue = []
+            for participant_id, trial_id, index in rows:
+                sent = body(index)
+                del sent["trial_index"]
+                queue.append(
+                    (
+                        f"{url}/bare/responses",
+                        {**sent, "participant_id": participant_id, "trial_id": trial_id},
+                    )
+                )
+            queues.append(queue)
+    engine.dispose()
+    return queues
+
+
+def start_bare(database_url: str, log: Path) -> tuple[subprocess.Popen, str]:
+    port = free_port()
+    env = {**os.environ, "DATABASE_URL": database_url}
+    with log.open("ab") as out:
+        process = subprocess.Popen(
+            [sys.executable, str(ROOT / "bench" / "bare_app.py"), str(port)],
+            env=env,
+            cwd=ROOT,
+            stdout=out,
+            stderr=subprocess.STDOUT,
+        )
+    url = f"http://127.0.0.1:{port}"
+    for _ in range(300):
+        try:
+            httpx.get(url + "/", timeout=1).raise_for_status()
+            return process, url
+        except httpx.HTTPError:
+            time.sleep(0.1)
+    raise RuntimeError("the bare server did not start:\n" + log.read_text()[-2000:])
+
+
+def summary(rounds: list[tuple[float, list[float]]]) -> dict:
+    elapsed = sum(r[0] for r in rounds)
+    latencies = sorted(x for r in rounds for x in r[1])
+    cuts = statistics.quantiles(latencies, n=100, method="inclusive")
+    return {
+        "responses": len(latencies),
+        "responses_per_s": round(len(latencies) / elapsed, 1),
+        "p50_ms": round(cuts[49], 2),
+        "p99_ms": round(cuts[98], 2),
+    }
+
+
+def run(args: argparse.Namespace, url: str, folder: Path, tmp: Path) -> dict:
+    perceptlab = ServerProcess(url, folder, tmp / "perceptlab.log")
+    perceptlab.start()
+    bare, bare_url = start_bare(url, tmp / "bare.log")
+    try:
+        count = args.concurrency * (args.rounds + 1)  # one round more, to warm both up
+        ours = start_participants(perceptlab.url, count)
+        theirs = start_participants(perceptlab.url, count)
+        c = args.concurrency
+        results: dict[str, list] = {"perceptlab": [], "bare": []}
+        for round_ in range(args.rounds + 1):
+            jobs = {
+                "perceptlab": perceptlab_requests(
+                    perceptlab.url, ours[round_ * c : (round_ + 1) * c]
+                ),
+                "bare": bare_requests(bare_url, url, theirs[round_ * c : (round_ + 1) * c]),
+            }
+            order = ["perceptlab", "bare"] if round_ % 2 else ["bare", "perceptlab"]
+            for name in order:
+                measured = asyncio.run(load(jobs[name]))
+                if round_:  # round 0 warms up connections, caches and prepared statements
+                    results[name].append(measured)
+    finally:
+        perceptlab.stop()
+        bare.terminate()
+        bare.wait(timeout=10)
+    report = {name: summary(rounds) for name, rounds in results.items()}
+    ratio = report["perceptlab"]["responses_per_s"] / report["bare"]["responses_per_s"]
+    return {
+        "database": args.database,
+        "concurrency": args.concurrency,
+        "rounds": args.rounds,
+        **report,
+        "throughput_ratio": round(ratio, 3),
+        "goal": 0.7,
+    }
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--database", choices=["postgresql", "sqlite"], default="postgresql")
+    parser.add_argument("--concurrency", type=int, default=10)
+    parser.add_argument("--rounds", type=int, default=3)
+    args = parser.parse_args()
+    with tempfile.TemporaryDirectory() as tmp, design_folder() as folder:
+        with fresh_database(args.database, Path(tmp)) as url:
+            report = run(args, url, folder, Path(tmp))
+    print(json.dumps(report, indent=1))
+    print(f"ratio perceptlab / bare: {report['throughput_ratio']:.2f} (goal >= 0.7)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
