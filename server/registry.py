@@ -45,7 +45,7 @@ class Registry:
             try:
                 self.add(load_design(path))
             except DesignError as error:
-                self.problems += [str(problem) for problem in error.problems]
+                self.problems.append(_summary(path, error))
         for problem in self.problems:
             log.error("design not served: %s", problem)
 
@@ -77,6 +77,15 @@ class Registry:
             except IntegrityError:
                 continue
         raise RuntimeError(f"could not record a version of {loaded.design.slug}")
+
+
+def _summary(path: Path, error: DesignError) -> str:
+    """One line per design that is not served: its first problem, and how many there are."""
+    first, count = str(error.problems[0]), len(error.problems)
+    text = first if count == 1 else f"{first} (and {count - 1} more problems)"
+    if all("clip file not found" in problem.message for problem in error.problems):
+        text += f"; build its clips with: perceptlab stimuli build {path}"
+    return text
 
 
 def _find_or_create_version(session: Session, loaded: LoadedDesign) -> tuple[int, int]:
