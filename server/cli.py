@@ -109,8 +109,7 @@ def _serve(args: argparse.Namespace) -> int:
         os.environ["PERCEPTLAB_ADMIN_TOKEN"] = secrets.token_urlsafe(24)
         get_settings.cache_clear()
     app = create_app()  # fails early, with a clear message, on an out-of-date database
-    for problem in app.state.registry.problems:
-        print(f"not served: {problem}", file=sys.stderr)
+    # (each design that is not served has been logged, with its first problem)
     base = f"http://{args.host}:{args.port}"
     for slug in app.state.registry.slugs():
         print(f"Participant URL: {base}/e/{slug}", flush=True)
