@@ -6,7 +6,7 @@ the stored one instead of a second row, so a client may retry until it sees an a
 
 from __future__ import annotations
 
-from sqlalchemy import select
+from sqlalchemy import func, select
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
 
@@ -21,16 +21,23 @@ from server.schemas import CompletionPublic, EventCreate, ResponseCreate, Respon
 def save_response(
     session: Session, participant: Participant, design: Design, sent: ResponseCreate
 ) -> ResponsePublic:
-    """Store `sent` and commit; return what is stored (also for a repeated submit)."""
-    trial = session.scalar(
-        select(Trial).where(Trial.participant_id == participant.id, Trial.index == sent.trial_index)
-    )
-    if trial is None:
+    """Store `sent` and commit; return what is stored (also for a repeated submit).
+
+    Four round trips for a new response (token, trial with any stored answer, progress, insert
+    and commit): this is the hot path of every session and of the load tests.
+    """
+    found = session.execute(
+        select(Trial, Response)
+        .outerjoin(Response, Response.trial_id == Trial.id)
+        .where(Trial.participant_id == participant.id, Trial.index == sent.trial_index)
+    ).first()
+    if found is None:
         raise not_found("trial_index", f"this participant has no trial {sent.trial_index}")
-    stored = session.scalar(select(Response).where(Response.trial_id == trial.id))
+    trial, stored = found
     if stored is not None:
         return _repeat(session, participant, stored, sent)
-    _check(session, participant, design, sent)
+    answered, total = _progress(session, participant)
+    _check(participant, design, sent, _due(answered, total))
     response = Response(
         trial_id=trial.id,
         participant_id=participant.id,
@@ -49,12 +56,11 @@ def save_response(
         session.rollback()
         stored = session.scalar(select(Response).where(Response.trial_id == trial.id))
         return _repeat(session, participant, stored, sent)
-    return _public(session, participant, trial.index, response, duplicate=False)
+    # Only the due trial is ever stored, so one more is answered now.
+    return _public(trial.index, response, duplicate=False, next_index=_due(answered + 1, total))
 
 
-def _check(
-    session: Session, participant: Participant, design: Design, sent: ResponseCreate
-) -> None:
+def _check(participant: Participant, design: Design, sent: ResponseCreate, due: int | None) -> None:
     if participant.completed_at is not None:
         raise conflict("trial_index", "this session is already completed")
     if not design.scale.accepts(sent.value):
@@ -63,7 +69,6 @@ def _check(
         raise ApiError(422, "plays", "this design allows no replays: plays must be 1")
     if sent.plays > design.playback.max_plays:
         raise ApiError(422, "plays", f"plays must be at most {design.playback.max_plays}")
-    due = _next_due(session, participant)
     if sent.trial_index != due:
         raise conflict("trial_index", f"trial {sent.trial_index} is not due; trial {due} is")
 
@@ -75,10 +80,22 @@ def _scale_text(design: Design) -> str:
     return f"value must be between {scale.min} and {scale.max}"
 
 
-def _next_due(session: Session, participant: Participant) -> int | None:
-    answered = answered_indices(session, participant)
+def _progress(session: Session, participant: Participant) -> tuple[int, int]:
+    """(answered, trials) of this participant, in one round trip."""
+    answered = (
+        select(func.count())
+        .select_from(Response)
+        .where(Response.participant_id == participant.id)
+        .scalar_subquery()
+    )
+    total = select(func.count()).where(Trial.participant_id == participant.id).scalar_subquery()
+    row = session.execute(select(answered, total)).one()
+    return row[0], row[1]
+
+
+def _due(answered: int, total: int) -> int | None:
     # Trials are numbered 0..n-1 and answered in order, so the count is the next index.
-    return len(answered) if len(answered) < trial_count(session, participant) else None
+    return answered if answered < total else None
 
 
 def _repeat(
@@ -86,18 +103,19 @@ def _repeat(
 ) -> ResponsePublic:
     if stored.idempotency_key != sent.idempotency_key:
         raise conflict("trial_index", f"trial {sent.trial_index} is already answered")
-    return _public(session, participant, sent.trial_index, stored, duplicate=True)
+    next_index = _due(*_progress(session, participant))
+    return _public(sent.trial_index, stored, duplicate=True, next_index=next_index)
 
 
 def _public(
-    session: Session, participant: Participant, index: int, response: Response, duplicate: bool
+    index: int, response: Response, duplicate: bool, next_index: int | None
 ) -> ResponsePublic:
     return ResponsePublic(
         trial_index=index,
         value=response.value,
         received_at=response.received_at,
         duplicate=duplicate,
-        next_index=_next_due(session, participant),
+        next_index=next_index,
     )
 
 
