@@ -29,11 +29,11 @@ _RETRY_STATUS = {408, 429}
 _MAX_BACKOFF_S = 1.0
 
 
-class Refused(Exception):
+class Refused(RuntimeError):
     """The server answered with a 4xx that no retry can change."""
 
 
-class DeadlineReached(Exception):
+class DeadlineReached(RuntimeError):
     pass
 
 
