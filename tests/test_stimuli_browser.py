@@ -4,24 +4,11 @@ from __future__ import annotations
 
 import functools
 import http.server
-import shutil
 import threading
-from pathlib import Path
 
 import pytest
 
 from stimuli.build import ClipSpec, build_clips
-
-CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
-FLAGS = [
-    "--headless",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-    "--no-first-run",
-]
 
 PLAY = """async (src) => {
   const v = document.createElement('video');
@@ -35,10 +22,7 @@ PLAY = """async (src) => {
 
 
 @pytest.fixture(scope="module")
-def served(tmp_path_factory: pytest.TempPathFactory):
-    if not Path(CHROMIUM).exists():
-        pytest.skip(f"no Chromium at {CHROMIUM}: apt-get install chromium to run this test")
-    playwright = pytest.importorskip("playwright.sync_api", reason="playwright not installed")
+def served(tmp_path_factory: pytest.TempPathFactory, browser):
     out = tmp_path_factory.mktemp("clips")
     build_clips(
         [
@@ -53,12 +37,10 @@ def served(tmp_path_factory: pytest.TempPathFactory):
     handler = functools.partial(http.server.SimpleHTTPRequestHandler, directory=str(out))
     server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), handler)
     threading.Thread(target=server.serve_forever, daemon=True).start()
-    with playwright.sync_playwright() as p:
-        browser = p.chromium.launch(executable_path=CHROMIUM, args=FLAGS)
-        page = browser.new_page()
-        page.goto(f"http://127.0.0.1:{server.server_port}/")
-        yield page, out
-        browser.close()
+    page = browser.new_page()  # Debian's Chromium, from conftest
+    page.goto(f"http://127.0.0.1:{server.server_port}/")
+    yield page, out
+    page.close()
     server.shutdown()
 
 
