@@ -6,7 +6,7 @@ the stored one instead of a second row, so a client may retry until it sees an a
 
 from __future__ import annotations
 
-from sqlalchemy import func, select
+from sqlalchemy import ScalarSelect, func, insert, select
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
 
@@ -23,41 +23,48 @@ def save_response(
 ) -> ResponsePublic:
     """Store `sent` and commit; return what is stored (also for a repeated submit).
 
-    Four round trips for a new response (token, trial with any stored answer, progress, insert
-    and commit): this is the hot path of every session and of the load tests.
+    Three round trips for a new response besides the token's (the trial with any stored answer
+    and the progress in one query, the insert, the commit): this is the hot path of every session.
     """
     found = session.execute(
-        select(Trial, Response)
+        select(Trial.id, Response, *_counts(participant))
         .outerjoin(Response, Response.trial_id == Trial.id)
         .where(Trial.participant_id == participant.id, Trial.index == sent.trial_index)
     ).first()
     if found is None:
         raise not_found("trial_index", f"this participant has no trial {sent.trial_index}")
-    trial, stored = found
+    trial_id, stored, answered, total = found
     if stored is not None:
-        return _repeat(session, participant, stored, sent)
-    answered, total = _progress(session, participant)
+        return _repeat(stored, sent, _due(answered, total))
     _check(participant, design, sent, _due(answered, total))
-    response = Response(
-        trial_id=trial.id,
-        participant_id=participant.id,
-        idempotency_key=sent.idempotency_key,
-        value=sent.value,
-        rt_ms=sent.rt_ms,
-        plays=sent.plays,
-        shown_at=sent.shown_at,
-        rating_enabled_at=sent.rating_enabled_at,
-        responded_at=sent.responded_at,
-    )
-    session.add(response)
-    try:
+    row = {
+        "trial_id": trial_id,
+        "participant_id": participant.id,
+        "idempotency_key": sent.idempotency_key,
+        "value": sent.value,
+        "rt_ms": sent.rt_ms,
+        "plays": sent.plays,
+        "shown_at": sent.shown_at,
+        "rating_enabled_at": sent.rating_enabled_at,
+        "responded_at": sent.responded_at,
+        "received_at": utcnow(),
+    }
+    try:  # a Core insert: no unit of work and no RETURNING, the row is all known here
+        session.execute(insert(Response).values(**row))
         session.commit()
     except IntegrityError:  # a concurrent retry of the same trial won: answer with its row
         session.rollback()
-        stored = session.scalar(select(Response).where(Response.trial_id == trial.id))
-        return _repeat(session, participant, stored, sent)
+        stored = session.scalar(select(Response).where(Response.trial_id == trial_id))
+        answered, total = session.execute(select(*_counts(participant))).one()
+        return _repeat(stored, sent, _due(answered, total))
     # Only the due trial is ever stored, so one more is answered now.
-    return _public(trial.index, response, duplicate=False, next_index=_due(answered + 1, total))
+    return ResponsePublic(
+        trial_index=sent.trial_index,
+        value=sent.value,
+        received_at=row["received_at"],
+        duplicate=False,
+        next_index=_due(answered + 1, total),
+    )
 
 
 def _check(participant: Participant, design: Design, sent: ResponseCreate, due: int | None) -> None:
@@ -80,8 +87,8 @@ def _scale_text(design: Design) -> str:
     return f"value must be between {scale.min} and {scale.max}"
 
 
-def _progress(session: Session, participant: Participant) -> tuple[int, int]:
-    """(answered, trials) of this participant, in one round trip."""
+def _counts(participant: Participant) -> tuple[ScalarSelect[int], ScalarSelect[int]]:
+    """The participant's answered responses and trials, as subqueries of one statement."""
     answered = (
         select(func.count())
         .select_from(Response)
@@ -89,8 +96,7 @@ def _progress(session: Session, participant: Participant) -> tuple[int, int]:
         .scalar_subquery()
     )
     total = select(func.count()).where(Trial.participant_id == participant.id).scalar_subquery()
-    row = session.execute(select(answered, total)).one()
-    return row[0], row[1]
+    return answered, total
 
 
 def _due(answered: int, total: int) -> int | None:
@@ -98,23 +104,14 @@ def _due(answered: int, total: int) -> int | None:
     return answered if answered < total else None
 
 
-def _repeat(
-    session: Session, participant: Participant, stored: Response, sent: ResponseCreate
-) -> ResponsePublic:
+def _repeat(stored: Response, sent: ResponseCreate, next_index: int | None) -> ResponsePublic:
     if stored.idempotency_key != sent.idempotency_key:
         raise conflict("trial_index", f"trial {sent.trial_index} is already answered")
-    next_index = _due(*_progress(session, participant))
-    return _public(sent.trial_index, stored, duplicate=True, next_index=next_index)
-
-
-def _public(
-    index: int, response: Response, duplicate: bool, next_index: int | None
-) -> ResponsePublic:
     return ResponsePublic(
-        trial_index=index,
-        value=response.value,
-        received_at=response.received_at,
-        duplicate=duplicate,
+        trial_index=sent.trial_index,
+        value=stored.value,
+        received_at=stored.received_at,
+        duplicate=True,
         next_index=next_index,
     )
 
