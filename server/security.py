@@ -19,10 +19,11 @@ import threading
 import time
 from typing import Any
 
-from fastapi import FastAPI, Request
+from fastapi import FastAPI
 from fastapi.responses import JSONResponse
 from pydantic import Field
 from pydantic_settings import BaseSettings, SettingsConfigDict
+from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
 _STARTS = re.compile(r"^/api/e/[^/]+/participants/?$")
 _TOKEN_IN_PATH = re.compile(r"(/participants/)[A-Za-z0-9_-]{16,}")
@@ -53,25 +54,52 @@ def install_security(
         return
     security = security or _from(settings)
     limiter = StartLimiter(security.session_starts_per_minute, security.session_start_burst)
-    headers = security_headers(security.frame_ancestors)
-    exempt = set(security.rate_limit_exempt)
-
-    async def middleware(request: Request, call_next):
-        if "\x00" in request.url.path:  # no file or slug has one; the OS refuses it with a crash
-            return _refused("path", "the path contains a NUL character", 400, headers)
-        address = request.client.host if request.client else "unknown"
-        if request.method == "POST" and _STARTS.match(request.url.path) and address not in exempt:
-            wait = limiter.take(address)
-            if wait:
-                return _too_many(wait, headers)
-        response = await call_next(request)
-        for name, value in headers.items():
-            response.headers.setdefault(name, value)
-        return response
-
-    app.middleware("http")(middleware)
+    app.add_middleware(
+        SecurityMiddleware,
+        headers=security_headers(security.frame_ancestors),
+        limiter=limiter,
+        exempt=frozenset(security.rate_limit_exempt),
+    )
     app.state.security_installed, app.state.start_limiter = True, limiter
     redact_tokens_in_access_log()
+
+
+class SecurityMiddleware:
+    """Plain ASGI (no BaseHTTPMiddleware): it sits on every request, so it must cost ~nothing."""
+
+    def __init__(
+        self, app: ASGIApp, headers: dict[str, str], limiter: StartLimiter, exempt: frozenset[str]
+    ) -> None:
+        self.app, self.headers, self.limiter, self.exempt = app, headers, limiter, exempt
+        self.raw = [(name.lower().encode(), value.encode()) for name, value in headers.items()]
+
+    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
+        if scope["type"] != "http":
+            return await self.app(scope, receive, send)
+        refusal = self._refusal(scope)
+        if refusal is not None:
+            return await refusal(scope, receive, send)
+
+        async def send_with_headers(message: Message) -> None:
+            if message["type"] == "http.response.start":
+                present = {name.lower() for name, _ in message.get("headers", [])}
+                extra = [pair for pair in self.raw if pair[0] not in present]
+                message["headers"] = [*message.get("headers", []), *extra]
+            await send(message)
+
+        await self.app(scope, receive, send_with_headers)
+
+    def _refusal(self, scope: Scope) -> JSONResponse | None:
+        path = scope["path"]
+        if "\x00" in path:  # no file or slug has one; the OS would refuse it with a crash
+            return _refused("path", "the path contains a NUL character", 400, self.headers)
+        if scope["method"] == "POST" and _STARTS.match(path):
+            address = scope["client"][0] if scope.get("client") else "unknown"
+            if address not in self.exempt:
+                wait = self.limiter.take(address)
+                if wait:
+                    return _too_many(wait, self.headers)
+        return None
 
 
 def _from(settings: Any) -> SecuritySettings:
