@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import AsyncIterator
 from typing import Annotated
 
 from fastapi import Depends, Path, Request
@@ -15,12 +15,16 @@ from server.participants import find_participant
 from server.registry import Registry, Served
 
 
-def get_session(request: Request) -> Iterator[Session]:
+# The dependencies that do no I/O are `async def`: FastAPI runs a sync dependency in the thread
+# pool, and each hop costs more than the work (they run on every request of every session).
+# Opening a Session does no I/O, and by the time it closes, a route that wrote has committed and
+# returned its connection; a read-only route's rollback on close is a local round trip.
+async def get_session(request: Request) -> AsyncIterator[Session]:
     with request.app.state.sessions() as session:
         yield session
 
 
-def get_registry(request: Request) -> Registry:
+async def get_registry(request: Request) -> Registry:
     return request.app.state.registry
 
 
@@ -28,7 +32,7 @@ SessionDep = Annotated[Session, Depends(get_session)]
 RegistryDep = Annotated[Registry, Depends(get_registry)]
 
 
-def get_served(slug: Annotated[str, Path(max_length=64)], registry: RegistryDep) -> Served:
+async def get_served(slug: Annotated[str, Path(max_length=64)], registry: RegistryDep) -> Served:
     served = registry.get(slug)
     if served is None:
         raise not_found("slug", f"no experiment '{slug}' is being served")
@@ -45,9 +49,10 @@ ServedDep = Annotated[Served, Depends(get_served)]
 ParticipantDep = Annotated[Participant, Depends(get_participant)]
 
 
-def get_participant_design(
+async def get_participant_design(
     participant: ParticipantDep, session: SessionDep, registry: RegistryDep
 ) -> Design:
+    # Served versions are cached; only an old version is read, once per process.
     return registry.design_of(participant.version_id, session)
 
 
