@@ -26,13 +26,11 @@ from server.security import SecuritySettings, StartLimiter, install_security
 from server.simulate import simulate
 
 SERVE = """
-import logging, os, sys, uvicorn
+import sys, uvicorn
 from server.app import create_app
-from server.security import SecuritySettings, install_security
+from server.security import install_security
 app = create_app()
-install_security(app, security=SecuritySettings(frame_ancestors=["https://panel.example"],
-                                               session_starts_per_minute=100000,
-                                               session_start_burst=100000))
+install_security(app)  # from the PERCEPTLAB_* environment; a no-op if create_app has done it
 uvicorn.run(app, host="127.0.0.1", port=int(sys.argv[1]), log_level="info", access_log=True)
 """
 
@@ -45,7 +43,12 @@ class SecureServer(LiveServer):
         self.log = log
 
     def start(self) -> None:
-        env = {**self.env, "PERCEPTLAB_EXPERIMENTS_DIR": str(self.experiments)}
+        env = {
+            **self.env,
+            "PERCEPTLAB_EXPERIMENTS_DIR": str(self.experiments),
+            "PERCEPTLAB_FRAME_ANCESTORS": '["https://panel.example"]',
+            "PERCEPTLAB_RATE_LIMIT_EXEMPT": '["127.0.0.1"]',
+        }
         with self.log.open("ab") as out:
             self.process = subprocess.Popen(
                 [sys.executable, "-c", SERVE, str(self.port)],
@@ -73,8 +76,10 @@ def secure_server(sqlite_url, experiments_dir, tmp_path):
 
 
 def secured_app(database_url: str, experiments: Path, **security):
-    app = create_app(Settings(database_url=database_url, experiments_dir=experiments))
-    install_security(app, security=SecuritySettings(**security))
+    """The app with these security settings, whether create_app installs them or not."""
+    settings = Settings(database_url=database_url, experiments_dir=experiments, **security)
+    app = create_app(settings)
+    install_security(app, security=SecuritySettings(**security))  # no-op if already installed
     return app
 
 
