@@ -15,6 +15,7 @@ from server.errors import ApiError, api_error_handler
 from server.migrate import is_current
 from server.registry import Registry
 from server.routes import admin, api, pages
+from server.security import install_security
 
 STATIC = Path(__file__).resolve().parent.parent / "web" / "static"
 
@@ -37,6 +38,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.add_exception_handler(ApiError, api_error_handler)
     app.add_exception_handler(RequestValidationError, _validation_error)
     app.middleware("http")(_limit_body(settings.max_body_bytes))
+    install_security(app, settings)
     app.mount("/static", StaticFiles(directory=STATIC), name="static")
     app.include_router(api.router)
     app.include_router(pages.router)

@@ -82,6 +82,12 @@ def _parser() -> argparse.ArgumentParser:
     question.add_argument("--frame-height", type=int, default=800)
     question.set_defaults(run=_mturk_question)
 
+    from server import simulate
+
+    bots = commands.add_parser("simulate", help="simulated participants through the HTTP API")
+    simulate.add_arguments(bots)
+    bots.set_defaults(run=simulate.run)
+
     from analysis import cli as analysis_cli
 
     analyze = commands.add_parser(

@@ -25,6 +25,13 @@ class Settings(BaseSettings):
     admin_token: str | None = None
     environment: Literal["development", "production"] = "development"
     max_body_bytes: int = 64_000
+    frame_ancestors: list[str] = Field(
+        default_factory=list,
+        description='Origins that may frame the pages, e.g. ["https://worker.panel.example"].',
+    )
+    session_starts_per_minute: float = Field(60, gt=0, description="Per client address.")
+    session_start_burst: int = Field(30, ge=1)
+    rate_limit_exempt: list[str] = Field(default_factory=list, description="Client addresses.")
     clip_base_url: str | None = Field(
         None, description="Serve clips from here (a CDN or bucket) as BASE/{slug}/{file}."
     )

@@ -88,10 +88,7 @@ def build_design_clips(yaml_path: Path) -> None:
 
     loaded = load_design(yaml_path, check_files=False)
     design = loaded.design
-    specs = [
-        ClipSpec(s.id, s.file, dict(s.levels), dict(s.make))
-        for s in design.every_stimulus
-    ]
+    specs = [ClipSpec(s.id, s.file, dict(s.levels), dict(s.make)) for s in design.every_stimulus]
     clips = design.clips
     build_clips(
         specs,
@@ -140,15 +137,15 @@ def free_port() -> int:
 class LiveServer:
     """`perceptlab serve` in a subprocess, as a user starts it."""
 
-    def __init__(self, database_url: str, experiments: Path) -> None:
-        self.database_url, self.experiments = database_url, experiments
+    def __init__(self, database_url: str, experiments: Path, **env: str) -> None:
+        self.database_url, self.experiments, self.extra_env = database_url, experiments, env
         self.port = free_port()
         self.url = f"http://127.0.0.1:{self.port}"
         self.process: subprocess.Popen | None = None
 
     @property
     def env(self) -> dict[str, str]:
-        return {**os.environ, "DATABASE_URL": self.database_url}
+        return {**os.environ, "DATABASE_URL": self.database_url, **self.extra_env}
 
     def start(self) -> None:
         command = [
@@ -197,8 +194,8 @@ def live_server(sqlite_url, experiments_dir):
 
 @pytest.fixture
 def postgres_or_sqlite_server(database_url, experiments_dir):
-    """A live server on each kind of database."""
-    server = LiveServer(database_url, experiments_dir)
+    """A live server on each kind of database (loopback exempt from the start rate limit)."""
+    server = LiveServer(database_url, experiments_dir, PERCEPTLAB_RATE_LIMIT_EXEMPT='["127.0.0.1"]')
     server.start()
     yield server
     server.stop()

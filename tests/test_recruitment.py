@@ -4,16 +4,21 @@ POST), repeat visits, exclusion lists, and balanced assignment under 50 simultan
 from __future__ import annotations
 
 import asyncio
+import functools
+import http.server
+import threading
 import uuid
 from collections import Counter
 from concurrent.futures import ThreadPoolExecutor
 from urllib.parse import parse_qs
 
 import httpx
+import pytest
 from sqlalchemy import select
 
 from server.db import make_engine, make_sessionmaker
 from server.models import Participant
+from tests.conftest import LiveServer
 from tests.test_browser import rate_likert, wait_screen
 
 
@@ -62,10 +67,30 @@ def test_prolific_parameters_in_completion_redirect_out_and_a_second_visit_resum
         assert participant.completed_at is not None
 
 
+@pytest.fixture
+def panel_server(sqlite_url, experiments_dir, tmp_path):
+    """A live server, and the panel's own page that frames it, served from another loopback
+    origin (the server allows that origin as a frame ancestor)."""
+    (tmp_path / "hit.html").write_text("")  # written once the study's URL is known
+    handler = functools.partial(http.server.SimpleHTTPRequestHandler, directory=str(tmp_path))
+    panel = http.server.ThreadingHTTPServer(("127.0.0.1", 0), handler)
+    threading.Thread(target=panel.serve_forever, daemon=True).start()
+    origin = f"http://127.0.0.1:{panel.server_port}"
+    # The panel's origins: the page that frames the study, and where the form posts back to.
+    ancestors = f'["{origin}", "https://panel.test"]'
+    server = LiveServer(sqlite_url, experiments_dir, PERCEPTLAB_FRAME_ANCESTORS=ancestors)
+    server.panel_page = (tmp_path / "hit.html", f"{origin}/hit.html")
+    server.start()
+    yield server
+    server.stop()
+    panel.shutdown()
+
+
 def test_mturk_preview_then_a_session_inside_an_iframe_ends_with_the_form_post(
     browser,
-    live_server,
+    panel_server,
 ):
+    live_server = panel_server
     base = f"{live_server.url}/e/mturk-test"
     preview = browser.new_context().new_page()
     preview.goto(f"{base}?assignmentId=ASSIGNMENT_ID_NOT_AVAILABLE&hitId=H1")
@@ -79,10 +104,12 @@ def test_mturk_preview_then_a_session_inside_an_iframe_ends_with_the_form_post(
         posted.append((route.request.url, route.request.post_data))
         route.fulfill(status=200, body="submitted")
 
+    query = "workerId=W42&assignmentId=A7&hitId=H1&turkSubmitTo=https%3A%2F%2Fpanel.test"
+    hit_file, hit_url = live_server.panel_page
+    hit_file.write_text(f'<iframe id="hit" src="{base}?{query}" width="900" height="700"></iframe>')
     context.route("https://panel.test/**", submit)
     page = context.new_page()
-    query = "workerId=W42&assignmentId=A7&hitId=H1&turkSubmitTo=https%3A%2F%2Fpanel.test"
-    page.set_content(f'<iframe id="hit" src="{base}?{query}" width="900" height="700"></iframe>')
+    page.goto(hit_url)
     frame = page.frame_locator("#hit")
     frame.locator("body[data-screen='consent']").wait_for()
     frame.locator("#consent-agree").focus()
