@@ -9,6 +9,7 @@ from datetime import timedelta
 from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 
+from server.exclusions import screened_data
 from server.models import Event, Experiment, ExperimentVersion, Participant, Response, utcnow
 from server.registry import Registry
 from server.schedule import between_cells
@@ -36,6 +37,7 @@ class ExperimentSummary:
     responses: int = 0
     focus_events: int = 0
     median_minutes: float | None = None
+    excluded: list[dict] = field(default_factory=list)  # {"participant", "reason"}
 
 
 def summaries(session: Session, registry: Registry) -> list[ExperimentSummary]:
@@ -80,6 +82,8 @@ def summary(session: Session, registry: Registry, slug: str) -> ExperimentSummar
     )
     if durations:
         result.median_minutes = round(statistics.median(durations) / 60, 1)
+    if design.analysis is not None:
+        result.excluded = screened_data(session, slug).excluded
     return result
 
 

@@ -72,6 +72,11 @@ def test_progress_per_between_cell_exports_and_report_behind_the_token(admin_cli
     cells = {cell["between"]["character"]: cell for cell in summary["cells"]}
     assert sorted(c["completed"] + c["in_progress"] for c in cells.values()) == [1, 1, 2]
     assert all(cell["quota"] == 20 for cell in cells.values())
+    # The demo's exclusion rules leave out sessions that did not reach the end.
+    take_part(admin_client, "demo", answers=False)
+    demo = admin_client.get("/admin/e/demo").json()
+    assert [entry["reason"] for entry in demo["excluded"]] == ["session not completed"]
+    assert "1 excluded from the analysis" in admin_client.get("/admin").text
     csv_text = admin_client.get("/admin/e/demo/export.csv").text
     assert csv_text.splitlines()[0].startswith("experiment,version,participant")
     assert len(csv_text.splitlines()) == 1 + 3 * 20

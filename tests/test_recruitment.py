@@ -170,3 +170,27 @@ def test_people_of_an_excluded_experiment_are_turned_away(client):
         "type": "excluded",
     }
     assert client.post("/api/e/assign-test/participants", json={"client_id": "P-2"}).is_success
+
+
+def test_a_custom_panel_gets_its_parameters_back_in_the_completion_url(browser, live_server):
+    context = browser.new_context()
+    captured: list[str] = []
+
+    def complete(route):
+        captured.append(route.request.url)
+        route.fulfill(status=200, body="done")
+
+    context.route("https://panel.example/**", complete)
+    page = context.new_page()
+    page.goto(f"{live_server.url}/e/custom-test?pid=member-42&wave=3")
+    wait_screen(page, "consent")
+    page.keyboard.press("Enter")
+    wait_screen(page, "instructions")
+    page.keyboard.press("Enter")
+    take_trials(page, [0, 1])
+    page.wait_for_url("https://panel.example/**")
+    assert captured == ["https://panel.example/done?code=CUST0M&pid=member-42&wave=3"]
+    with make_sessionmaker(make_engine(live_server.database_url))() as session:
+        [participant] = session.scalars(select(Participant))
+    assert participant.client_id == "member-42"
+    assert participant.panel == {"pid": "member-42", "wave": "3"}
