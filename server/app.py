@@ -8,6 +8,7 @@ from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
 from fastapi.staticfiles import StaticFiles
+from starlette.exceptions import HTTPException as StarletteHTTPException
 
 from server.config import Settings, get_settings
 from server.db import make_engine, make_sessionmaker
@@ -37,7 +38,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.state.settings, app.state.sessions, app.state.registry = settings, sessions, registry
     app.add_exception_handler(ApiError, api_error_handler)
     app.add_exception_handler(RequestValidationError, _validation_error)
-    app.middleware("http")(_limit_body(settings.max_body_bytes))
+    app.add_exception_handler(StarletteHTTPException, _http_error)
     install_security(app, settings)
     app.mount("/static", StaticFiles(directory=STATIC), name="static")
     app.include_router(api.router)
@@ -46,21 +47,18 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     return app
 
 
+async def _http_error(_request: Request, error: StarletteHTTPException) -> JSONResponse:
+    """Starlette's own errors (413 body too large, 404 no route, 405) in the API's shape."""
+    kind = {413: "too_large", 404: "not_found", 405: "method_not_allowed"}.get(
+        error.status_code, "http_error"
+    )
+    body = {"detail": [{"loc": ["request"], "msg": str(error.detail), "type": kind}]}
+    return JSONResponse(body, status_code=error.status_code, headers=error.headers)
+
+
 async def _validation_error(_request: Request, error: RequestValidationError) -> JSONResponse:
     detail = [
         {"loc": list(item["loc"]), "msg": item["msg"], "type": item["type"]}
         for item in error.errors()
     ]
     return JSONResponse({"detail": detail}, status_code=422)
-
-
-def _limit_body(limit: int):
-    async def middleware(request: Request, call_next):
-        length = request.headers.get("content-length")
-        if length is not None and (not length.isdigit() or int(length) > limit):
-            message = f"request body is larger than {limit} bytes"
-            body = {"detail": [{"loc": ["body"], "msg": message, "type": "too_large"}]}
-            return JSONResponse(body, status_code=413)
-        return await call_next(request)
-
-    return middleware

@@ -17,48 +17,29 @@ import math
 import re
 import threading
 import time
-from typing import Any
 
 from fastapi import FastAPI
 from fastapi.responses import JSONResponse
-from pydantic import Field
-from pydantic_settings import BaseSettings, SettingsConfigDict
+from starlette.exceptions import HTTPException
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
+
+from server.config import Settings
 
 _STARTS = re.compile(r"^/api/e/[^/]+/participants/?$")
 _TOKEN_IN_PATH = re.compile(r"(/participants/)[A-Za-z0-9_-]{16,}")
 
 
-class SecuritySettings(BaseSettings):
-    """Read from PERCEPTLAB_* variables; the app's Settings may carry the same names instead."""
-
-    model_config = SettingsConfigDict(env_prefix="PERCEPTLAB_", env_file=".env", extra="ignore")
-
-    frame_ancestors: list[str] = Field(
-        default_factory=list,
-        description="Origins allowed to frame the pages, e.g. the panel's "
-        '["https://panel.example"]; the server itself always may.',
-    )
-    session_starts_per_minute: float = Field(60, gt=0)
-    session_start_burst: int = Field(30, ge=1)
-    rate_limit_exempt: list[str] = Field(
-        default_factory=list, description="Client addresses never rate limited."
-    )
-
-
-def install_security(
-    app: FastAPI, settings: Any = None, security: SecuritySettings | None = None
-) -> None:
-    """Add the headers, the rate limit and the log filter (once, however often it is called)."""
+def install_security(app: FastAPI, settings: Settings) -> None:
+    """Add the headers, the rate limit, the early body-size check and the log filter (once)."""
     if getattr(app.state, "security_installed", False):
         return
-    security = security or _from(settings)
-    limiter = StartLimiter(security.session_starts_per_minute, security.session_start_burst)
+    limiter = StartLimiter(settings.session_starts_per_minute, settings.session_start_burst)
     app.add_middleware(
         SecurityMiddleware,
-        headers=security_headers(security.frame_ancestors),
+        headers=security_headers(settings.frame_ancestors),
         limiter=limiter,
-        exempt=frozenset(security.rate_limit_exempt),
+        exempt=frozenset(settings.rate_limit_exempt),
+        max_body=settings.max_body_bytes,
     )
     app.state.security_installed, app.state.start_limiter = True, limiter
     redact_tokens_in_access_log()
@@ -68,9 +49,15 @@ class SecurityMiddleware:
     """Plain ASGI (no BaseHTTPMiddleware): it sits on every request, so it must cost ~nothing."""
 
     def __init__(
-        self, app: ASGIApp, headers: dict[str, str], limiter: StartLimiter, exempt: frozenset[str]
+        self,
+        app: ASGIApp,
+        headers: dict[str, str],
+        limiter: StartLimiter,
+        exempt: frozenset[str],
+        max_body: int,
     ) -> None:
         self.app, self.headers, self.limiter, self.exempt = app, headers, limiter, exempt
+        self.max_body = max_body
         self.raw = [(name.lower().encode(), value.encode()) for name, value in headers.items()]
 
     async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
@@ -87,12 +74,34 @@ class SecurityMiddleware:
                 message["headers"] = [*message.get("headers", []), *extra]
             await send(message)
 
-        await self.app(scope, receive, send_with_headers)
+        await self.app(scope, self._limited(receive), send_with_headers)
+
+    def _limited(self, receive: Receive) -> Receive:
+        """Count body bytes as they arrive, so a chunked body cannot slip past the limit; the
+        413 is raised inside the app, whose handler answers it in the API's JSON shape."""
+        received = 0
+
+        async def limited_receive() -> Message:
+            nonlocal received
+            message = await receive()
+            if message["type"] == "http.request":
+                received += len(message.get("body", b""))
+                if received > self.max_body:
+                    detail = f"request body is larger than {self.max_body} bytes"
+                    raise HTTPException(413, detail)
+            return message
+
+        return limited_receive
 
     def _refusal(self, scope: Scope) -> JSONResponse | None:
         path = scope["path"]
         if "\x00" in path:  # no file or slug has one; the OS would refuse it with a crash
             return _refused("path", "the path contains a NUL character", 400, self.headers)
+        length = next((v for k, v in scope.get("headers", []) if k == b"content-length"), None)
+        if length is not None and (not length.isdigit() or int(length) > self.max_body):
+            # Refused before reading; a chunked body is counted as it arrives (`_limited`).
+            message = f"request body is larger than {self.max_body} bytes"
+            return _refused("body", message, 413, self.headers, kind="too_large")
         if scope["method"] == "POST" and _STARTS.match(path):
             address = scope["client"][0] if scope.get("client") else "unknown"
             if address not in self.exempt:
@@ -100,14 +109,6 @@ class SecurityMiddleware:
                 if wait:
                     return _too_many(wait, self.headers)
         return None
-
-
-def _from(settings: Any) -> SecuritySettings:
-    """The environment's security settings, overridden by any the app's Settings declares."""
-    security = SecuritySettings()
-    names = set(SecuritySettings.model_fields)
-    given = {name: getattr(settings, name) for name in names if hasattr(settings, name)}
-    return security.model_copy(update=given) if given else security
 
 
 def security_headers(frame_ancestors: list[str]) -> dict[str, str]:

@@ -126,7 +126,25 @@ def test_an_oversized_body_is_refused_with_413(client, settings):
         content=b'{"kind": "x", "detail": {"a": "' + b"y" * 70_000 + b'"}}',
         headers={"content-type": "application/json"},
     )
-    assert reply.status_code == 413
+    assert reply.status_code == 413 and reply.json()["detail"][0]["type"] == "too_large"
+    assert count(settings, Event) == 0
+
+
+def test_a_chunked_oversized_body_is_refused_too(client, settings):
+    state = start(client)
+
+    def chunks():  # no Content-Length: the limit must count the bytes as they come
+        yield b'{"kind": "x", "detail": {"a": "'
+        for _ in range(70):
+            yield b"y" * 1000
+        yield b'"}}'
+
+    reply = client.post(
+        f"/api/participants/{state['token']}/events",
+        content=chunks(),
+        headers={"content-type": "application/json"},
+    )
+    assert reply.status_code == 413 and reply.json()["detail"][0]["type"] == "too_large"
     assert count(settings, Event) == 0
 
 

@@ -22,15 +22,13 @@ from fastapi.testclient import TestClient
 
 from server.app import create_app
 from server.config import Settings
-from server.security import SecuritySettings, StartLimiter, install_security
+from server.security import StartLimiter
 from server.simulate import simulate
 
 SERVE = """
 import sys, uvicorn
 from server.app import create_app
-from server.security import install_security
-app = create_app()
-install_security(app)  # from the PERCEPTLAB_* environment; a no-op if create_app has done it
+app = create_app()  # security settings from the PERCEPTLAB_* environment
 uvicorn.run(app, host="127.0.0.1", port=int(sys.argv[1]), log_level="info", access_log=True)
 """
 
@@ -76,11 +74,9 @@ def secure_server(sqlite_url, experiments_dir, tmp_path):
 
 
 def secured_app(database_url: str, experiments: Path, **security):
-    """The app with these security settings, whether create_app installs them or not."""
+    """The app with these security settings."""
     settings = Settings(database_url=database_url, experiments_dir=experiments, **security)
-    app = create_app(settings)
-    install_security(app, security=SecuritySettings(**security))  # no-op if already installed
-    return app
+    return create_app(settings)
 
 
 def raw_get(server: LiveServer, path: str) -> tuple[int, bytes]:
