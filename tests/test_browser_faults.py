@@ -9,42 +9,16 @@ import csv
 import io
 import random
 import time
-from pathlib import Path
 
 import pytest
 from test_browser import rate_likert, wait_screen
 
-CHROMIUM = Path("/usr/bin/chromium")
-FLAGS = [
-    "--headless",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-    "--no-first-run",
-    "--autoplay-policy=no-user-gesture-required",
-]
 TRIALS = 20  # the demo: 2 practice trials and 18 rated ones, 7-point Likert
 OFFLINE_S = 60
 
 
-@pytest.fixture(scope="module")
-def browser():
-    if not CHROMIUM.exists():
-        pytest.skip(
-            "Debian's chromium is not installed at /usr/bin/chromium (apt-get install chromium)"
-        )
-    from playwright.sync_api import sync_playwright
-
-    with sync_playwright() as playwright:
-        launched = playwright.chromium.launch(executable_path=str(CHROMIUM), args=FLAGS)
-        yield launched
-        launched.close()
-
-
 @pytest.fixture
-def context(browser):
+def context(browser):  # Debian's Chromium, from conftest
     context = browser.new_context()
     yield context
     context.close()
