@@ -14,6 +14,8 @@ Columns, in this order:
     response     the rating (Likert point or slider value)
     rt_ms        milliseconds from the moment rating became possible to the answer
     plays        how often the clip was played before the answer
+    play_delay_ms   from the key press to the clip's first frame on screen (the first play)
+    dropped_frames  frames the browser dropped while playing (all plays)
     shown_at, rating_enabled_at, responded_at   the browser's clock, UTC ISO-8601
     received_at  the server's clock when the response was stored, UTC ISO-8601
 """
@@ -46,6 +48,8 @@ TRAILING = [
     "response",
     "rt_ms",
     "plays",
+    "play_delay_ms",
+    "dropped_frames",
     "shown_at",
     "rating_enabled_at",
     "responded_at",
@@ -85,6 +89,8 @@ def export_rows(session: Session, slug: str) -> tuple[list[str], list[dict]]:
             response=response.value,
             rt_ms=response.rt_ms,
             plays=response.plays,
+            play_delay_ms=response.play_delay_ms,
+            dropped_frames=response.dropped_frames,
             shown_at=_iso(response.shown_at),
             rating_enabled_at=_iso(response.rating_enabled_at),
             responded_at=_iso(response.responded_at),

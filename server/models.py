@@ -123,6 +123,8 @@ class Response(Base):
     value: Mapped[float] = mapped_column(Float)
     rt_ms: Mapped[float] = mapped_column(Float)
     plays: Mapped[int] = mapped_column(Integer)
+    play_delay_ms: Mapped[float | None] = mapped_column(Float)
+    dropped_frames: Mapped[int | None] = mapped_column(Integer)
     shown_at: Mapped[datetime | None]
     rating_enabled_at: Mapped[datetime | None]
     responded_at: Mapped[datetime | None]

@@ -44,6 +44,8 @@ def save_response(
         "value": sent.value,
         "rt_ms": sent.rt_ms,
         "plays": sent.plays,
+        "play_delay_ms": sent.play_delay_ms,
+        "dropped_frames": sent.dropped_frames,
         "shown_at": sent.shown_at,
         "rating_enabled_at": sent.rating_enabled_at,
         "responded_at": sent.responded_at,

@@ -63,6 +63,10 @@ class ResponseCreate(Input):
     value: float = Field(allow_inf_nan=False)
     rt_ms: float = Field(ge=0, le=MAX_RT_MS, allow_inf_nan=False)
     plays: int = Field(ge=1, le=100)
+    # Playback as the browser measured it: key press to the clip's first frame on screen, and
+    # frames the browser dropped while playing. Experimenters screen playback problems with them.
+    play_delay_ms: float | None = Field(None, ge=0, le=60_000, allow_inf_nan=False)
+    dropped_frames: int | None = Field(None, ge=0, le=1_000_000)
     idempotency_key: str = Field(min_length=8, max_length=64, pattern=r"^[A-Za-z0-9_-]+$")
     shown_at: datetime | None = None
     rating_enabled_at: datetime | None = None

@@ -70,6 +70,9 @@ def test_a_whole_demo_session_by_keyboard_with_a_reload_exports_what_was_pressed
         assert 0 <= float(row["rt_ms"]) < 10_000
         assert row["shown_at"] <= row["rating_enabled_at"] <= row["responded_at"]
         assert row["received_at"].endswith("Z")
+        # Measured in the page: key press to the first frame (the clip was preloaded).
+        assert 0 <= float(row["play_delay_ms"]) < 1000
+        assert int(row["dropped_frames"]) >= 0
     main = [row for row in rows if row["practice"] == "false"]
     assert sorted(r["stimulus"] for r in main) == sorted(
         f"{p}-{d}-{e}" for p in ("model", "linear", "ease") for d in ("9", "13") for e in (1, 2, 3)

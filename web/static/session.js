@@ -254,11 +254,12 @@ function canPlay() {
   return config.playback.replays && trial.plays < config.playback.max_plays;
 }
 
-function play() {
+function play(pressedAt = performance.now()) {
   if (!canPlay()) return;
   const video = $("clip");
   session.trial.playing = true;
   session.trial.plays += 1;
+  measurePlayback(video, session.trial, pressedAt);
   document.body.dataset.phase = "playing";
   $("prompt").textContent = "";
   video.currentTime = 0;
@@ -271,9 +272,22 @@ function play() {
   });
 }
 
+// Key press to the first frame on screen (first play only), and frames dropped while playing.
+function measurePlayback(video, trial, pressedAt) {
+  const quality = () => video.getVideoPlaybackQuality?.().droppedVideoFrames ?? 0;
+  trial.droppedBefore = quality();
+  trial.droppedQuality = quality;
+  if (trial.plays !== 1 || !video.requestVideoFrameCallback) return;
+  video.requestVideoFrameCallback((now, frame) => {
+    const shown = frame.presentationTime || now;
+    trial.playDelayMs = Math.max(0, Math.round((shown - pressedAt) * 10) / 10);
+  });
+}
+
 function clipEnded() {
   const trial = session.trial;
   trial.playing = false;
+  trial.droppedFrames = (trial.droppedFrames || 0) + trial.droppedQuality() - trial.droppedBefore;
   document.body.dataset.phase = "rating";
   if (!trial.ratable) {
     trial.ratable = true;
@@ -295,6 +309,8 @@ function answer(value) {
     value,
     rt_ms: Math.round((performance.now() - trial.enabledPerf) * 10) / 10,
     plays: trial.plays,
+    play_delay_ms: trial.playDelayMs ?? null,
+    dropped_frames: trial.droppedFrames ?? null,
     idempotency_key: randomId(),
     shown_at: trial.shownAt,
     rating_enabled_at: trial.enabledAt,
@@ -365,7 +381,7 @@ function onKey(event) {
     const key = config.playback.start_key === "Space" ? " " : "Enter";
     if (event.key === key && canPlay()) {
       event.preventDefault();
-      return play();
+      return play(event.timeStamp);
     }
     if (session.trial?.ratable && !session.trial.answered && !session.trial.playing) {
       if (session.widget.onKey(event)) event.preventDefault();
@@ -394,7 +410,7 @@ function setUp() {
   $("calibration-done").addEventListener("click", calibrationDone);
   $("interlude-continue").addEventListener("click", () => runTrial(session.pendingIndex));
   $("clip").addEventListener("ended", clipEnded);
-  $("clip").addEventListener("click", play);
+  $("clip").addEventListener("click", (event) => play(event.timeStamp));
   document.addEventListener("keydown", onKey);
   document.addEventListener("visibilitychange", () => {
     recordEvent(document.hidden ? "visibility_hidden" : "visibility_visible");
