@@ -239,8 +239,9 @@ def test_the_policy_lets_a_session_run_in_chromium(secure_server):
     """The CSP blocks nothing the pages need: consent, a clip from a blob: URL, an answer."""
     if not CHROMIUM.exists():
         pytest.skip("Debian's chromium is not installed at /usr/bin/chromium")
+    from conftest import FLAGS
     from playwright.sync_api import sync_playwright
-    from test_browser_faults import FLAGS, rate_likert, wait_screen
+    from test_browser import rate_likert, wait_screen
 
     with sync_playwright() as playwright:
         browser = playwright.chromium.launch(executable_path=str(CHROMIUM), args=FLAGS)

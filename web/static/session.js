@@ -208,6 +208,7 @@ async function runTrial(index) {
   const trials = session.state.trials;
   const trial = trials[index];
   session.trial = { ...trial, plays: 0, playing: false, ratable: false, answered: false };
+  document.body.dataset.trial = String(index);
   document.body.dataset.phase = "loading";
   show("trial");
   $("progress").textContent = progressText(trial);
