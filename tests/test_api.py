@@ -45,7 +45,8 @@ def test_start_gives_the_scheduled_trials_without_revealing_conditions(client, s
     assert len(state["trials"]) == 20  # 2 practice + 3 profiles x 2 durations x 3 exemplars
     assert [t["practice"] for t in state["trials"]].count(True) == 2
     assert state["next_index"] == 0 and state["answered"] == [] and not state["completed"]
-    assert all(set(t) == {"index", "block", "practice", "clip_url"} for t in state["trials"])
+    public = {"index", "block", "practice", "clip_url", "clip_urls"}
+    assert all(set(t) == public and t["clip_urls"] is None for t in state["trials"])
     clip = client.get(state["trials"][0]["clip_url"])
     assert clip.status_code == 200 and clip.content[4:8] == b"ftyp"  # a real MP4 file
     assert count(settings, Trial) == 20

@@ -11,6 +11,7 @@ from __future__ import annotations
 import re
 from typing import Annotated, Any, Literal
 
+from perceptlab.server.design.choice import Adaptive, Choice, Pairs
 from perceptlab.server.design.participation import ParticipantOptions
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
@@ -151,6 +152,9 @@ class Practice(Strict):
 
     stimuli: list[Stimulus] = Field(default_factory=list)
     shuffle: bool = False
+    pairs: list[tuple[Name, Name]] | None = Field(
+        None, description="choice trials: the practice stimuli shown as these pairs of ids"
+    )
 
 
 class Clips(Strict):
@@ -308,6 +312,14 @@ class Design(Strict, ParticipantOptions):
     end_message: str = "Thank you for taking part."
     completion_code: Annotated[str, Field(pattern=r"^[A-Za-z0-9_-]{1,64}$")] | None = None
     target_participants: int = Field(1, ge=1, le=100_000)
+    trial: Literal["rating", "choice"] = Field(
+        "rating",
+        description="rating: each trial rates one clip on `scale`; choice: each trial plays two "
+        "clips and asks which one (`choice`), from `pairs` of stimuli or `adaptive` procedures",
+    )
+    choice: Choice | None = None
+    pairs: Pairs | None = None
+    adaptive: Adaptive | None = None
     scale: Scale | None = Field(None, description="The rating scale (or `scales`, not both).")
     scales: list[NamedScale] | None = Field(
         None,
@@ -340,21 +352,44 @@ class Design(Strict, ParticipantOptions):
     def _stimuli_source(self) -> Design:
         if self.stimuli and self.stimuli_file:
             raise ValueError("give either 'stimuli' or 'stimuli_file', not both")
-        if not self.stimuli and not self.stimuli_file:
+        if not self.stimuli and not self.stimuli_file and self.adaptive is None:
             raise ValueError("the design needs 'stimuli' (a list) or 'stimuli_file' (a CSV)")
-        if self.scale is not None and self.scales is not None:
-            raise ValueError("give either 'scale' or 'scales', not both")
-        if self.scale is None and self.scales is None:
-            raise ValueError("the design needs 'scale' (one) or 'scales' (a list of named scales)")
+        if self.trial == "choice":
+            self._check_choice()
+        else:
+            for key in ("choice", "pairs", "adaptive"):
+                if getattr(self, key) is not None:
+                    raise ValueError(f"'{key}' belongs to choice trials: add 'trial: choice'")
+            if self.scale is not None and self.scales is not None:
+                raise ValueError("give either 'scale' or 'scales', not both")
+            if self.scale is None and self.scales is None:
+                raise ValueError(
+                    "the design needs 'scale' (one) or 'scales' (a list of named scales)"
+                )
         if (self.recruitment == "custom") != (self.custom_panel is not None):
             raise ValueError("recruitment 'custom' and 'custom_panel' go together")
         return self
 
+    def _check_choice(self) -> None:
+        if self.scale is not None or self.scales is not None:
+            raise ValueError("a choice trial is answered by choosing a clip: leave 'scale' out")
+        if self.pairs is None and self.adaptive is None:
+            raise ValueError("choice trials need 'pairs' (of stimuli) or 'adaptive' procedures")
+        if self.pairs is None and (self.stimuli or self.stimuli_file):
+            raise ValueError("stimuli of a choice design are shown in 'pairs': declare them")
+
     @property
     def first_scale(self) -> LikertScale | SliderScale:
         """The scale of `value` (the export's `response`): the only one, or the first of
-        `scales`."""
+        `scales`. A choice trial's value is the position of the clip chosen, 1 (the first
+        shown) or 2: a two-point scale."""
+        if self.trial == "choice":
+            return LikertScale(type="likert", points=2, question=self.choice_options.question)
         return self.scale if self.scales is None else self.scales[0]
+
+    @property
+    def choice_options(self) -> Choice:
+        return self.choice or Choice()
 
     @property
     def within(self) -> list[Factor]:

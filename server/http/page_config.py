@@ -11,6 +11,7 @@ from __future__ import annotations
 from typing import Literal
 
 from markupsafe import Markup
+from perceptlab.server.design.choice import Choice
 from perceptlab.server.design.participation import DeviceClass
 from perceptlab.server.design.questions import Question
 from perceptlab.server.design.schema import Calibration, Design, NamedScale, Playback, Scale
@@ -47,6 +48,10 @@ class PageConfig(BaseModel):
     scales: list[NamedScale] | None = Field(
         description="the design's several scales (`scales:`), or null for one scale"
     )
+    trial: Literal["rating", "choice"] = Field(
+        description="rating: one clip rated on `scale`; choice: two clips, choose one"
+    )
+    choice: Choice | None = Field(description="how a choice trial asks (choice designs)")
     playback: Playback
     practice_trials: int
     calibration: Calibration | None
@@ -77,6 +82,8 @@ def page_config(design: Design, version: int) -> PageConfig:
         version=version,
         scale=design.first_scale,
         scales=design.scales,
+        trial=design.trial,
+        choice=design.choice_options if design.trial == "choice" else None,
         playback=design.playback,
         practice_trials=len(design.practice.stimuli),
         calibration=design.calibration,

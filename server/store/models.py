@@ -46,7 +46,7 @@ class UTCDateTime(TypeDecorator):
 
 
 class Base(DeclarativeBase):
-    type_annotation_map = {dict[str, Any]: JSON, datetime: UTCDateTime}
+    type_annotation_map = {dict[str, Any]: JSON, list[dict[str, Any]]: JSON, datetime: UTCDateTime}
 
 
 class Experiment(Base):
@@ -132,6 +132,13 @@ class Trial(Base):
     levels: Mapped[dict[str, Any]]
     practice: Mapped[bool] = mapped_column(Boolean)
     catch: Mapped[bool] = mapped_column(Boolean, default=False, server_default="0")
+    # A choice trial's two clips in design order (a, b), each {"name", "file", "stimulus",
+    # "make"}, and which was shown first ("ab" or "ba"); None for a rating trial.
+    alternatives: Mapped[list[dict[str, Any]] | None]
+    order: Mapped[str | None] = mapped_column(String(2))
+    # The adaptive procedure that chose this trial, and its value x (None for fixed trials).
+    procedure: Mapped[str | None] = mapped_column(String(64))
+    x: Mapped[float | None] = mapped_column(Float)
 
 
 class Response(Base):

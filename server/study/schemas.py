@@ -77,7 +77,10 @@ class TrialPublic(BaseModel):
     index: int
     block: int
     practice: bool
-    clip_url: str
+    clip_url: str = Field(description="the clip, or a choice trial's first clip")
+    clip_urls: list[str] | None = Field(
+        None, description="a choice trial's two clips in the order shown; null for a rating"
+    )
 
 
 class CalibrationCreate(Input):
@@ -101,6 +104,10 @@ class ParticipantPublic(BaseModel):
     completion_code: str | None
     calibration: dict[str, Any] | None = None
     resume_secret: str | None = None  # only in the reply that created the session, if made here
+    # Adaptive designs create each trial once the one before is answered: `trials` lists those
+    # created so far, and the session has at most `max_trials` (progress says "of at most").
+    adaptive: bool = False
+    max_trials: int | None = None
 
 
 class ResponseCreate(Input):
