@@ -15,6 +15,7 @@ from perceptlab.server.store.models import (
     Response,
     Trial,
 )
+from perceptlab.server.study.adaptive import start_procedures
 from perceptlab.server.study.assignment import assign_cell, lock_experiment
 from perceptlab.server.study.clips import MISSING, ClipLibrary
 from perceptlab.server.study.identity import (
@@ -186,6 +187,7 @@ def _create(
         for trial in planned
     )
     session.flush()
+    start_procedures(session, participant, design, len(planned))
     return participant
 
 
