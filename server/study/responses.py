@@ -201,8 +201,10 @@ def _value_refusal(design: Design, sent: ResponseCreate) -> Refusal | None:
     if design.scales is None:
         if sent.scales is not None:
             return Refusal("invalid", "scales", "this design has one scale: send only 'value'")
-        if not design.scale.accepts(sent.value):
-            return Refusal("invalid", "value", _scale_text(design.scale, "value"))
+        if design.trial == "choice" and not design.first_scale.accepts(sent.value):
+            return Refusal("invalid", "value", "value must be 1 (the first clip) or 2 (the second)")
+        if not design.first_scale.accepts(sent.value):
+            return Refusal("invalid", "value", _scale_text(design.first_scale, "value"))
     else:
         names = [scale.name for scale in design.scales]
         if sent.scales is None or sorted(sent.scales) != sorted(names):
