@@ -82,6 +82,11 @@ def simulated_power(
     import pandas as pd
     from perceptlab.analysis.result import analyze
 
+    if design.trial == "choice":
+        raise ValueError(
+            f"design '{design.slug}' has choice trials: power is simulated for rating designs "
+            "only (simulate the choice design's bots with `perceptlab simulate` instead)"
+        )
     if runs < 1 or not participants or min(participants) < 1:
         raise ValueError("--runs and every --participants must be at least 1")
     if design.analysis is None:
