@@ -19,6 +19,14 @@ _EXPORTS = {
     "planned_contrasts": "planned",
     "analyze": "result",
     "to_text": "text",
+    # adaptive procedures and threshold estimates
+    "QuestPlus": "quest",
+    "Staircase": "staircase",
+    "fit_psychometric": "psychometric",
+    "psychometric": "psychometric",
+    "simulate_observer": "observers",
+    "threshold_estimates": "thresholds",
+    "track_reversals": "staircase",
 }
 __all__ = sorted(_EXPORTS)
 

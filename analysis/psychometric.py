@@ -345,7 +345,8 @@ def fit_counts_batch(
 
     Rows of ``k`` and ``n`` (B x m) are data sets over the distinct values ``x`` (m). Fisher
     scoring with step halving from the grid start, all rows together; the bounds are those
-    of the fit of all rows' data (the span of ``x``). Rows with every answer alike give NaN.
+    of the fit of all rows' data (the span of ``x``). Rows with every answer alike, or with
+    trials at a single x, give NaN.
     Returns threshold, slope and at_bound arrays (B).
     """
     _check(function, guess, lapse)
@@ -356,7 +357,7 @@ def fit_counts_batch(
         raise ValueError("every trial has the same x: threshold and slope are not identified")
     model = _model(function, guess, lapse, _axis(function, x[used]), slope_bounds)
     model = _Model(function, guess, lapse, _axis(function, x), model.lo, model.hi)
-    bad = (k.sum(1) == 0) | (k.sum(1) == n.sum(1))
+    bad = (k.sum(1) == 0) | (k.sum(1) == n.sum(1)) | ((n > 0).sum(1) < 2)
     theta = _estimate_rows(model, k, n, iterations)
     fits = _result(model, theta, k, n, 0)
     t = np.array([f["threshold"] for f in fits])

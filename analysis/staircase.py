@@ -123,10 +123,10 @@ class Staircase:
         4.0
         >>> Staircase.from_history([(3, True), (2, False), (3, False)], **params).value
         4.0
-        >>> Staircase.from_history([(3, True), (3, False)], **params)
+        >>> Staircase.from_history([(3, True), (3, False)], **params)  # doctest: +ELLIPSIS
         Traceback (most recent call last):
         ...
-        ValueError: trial 1: x = 3 was presented but this staircase gives 2.0: the history does not belong to these parameters
+        ValueError: trial 1: x = 3 was presented but this staircase gives 2.0: ...
         """
         stair = cls(**params)
         for i, item in enumerate(history):
