@@ -189,8 +189,8 @@ class _Model:
 
     def start(self, k: np.ndarray, n: np.ndarray) -> np.ndarray:
         """Start values: the best point of a coarse grid over the bounded parameter box."""
-        loc = np.linspace(self.lo[0], self.hi[0], 41)
-        logs = np.linspace(self.lo[1], self.hi[1], 31)
+        loc = np.linspace(self.lo[0], self.hi[0], 31)
+        logs = np.linspace(self.lo[1], self.hi[1], 21)
         grid = np.stack(np.meshgrid(loc, logs, indexing="ij"), -1).reshape(-1, 2)
         log_p, log_q = self.log_probs(grid)  # G x m
         log_p, log_q = np.maximum(log_p, -1e300), np.maximum(log_q, -1e300)  # 0 * -inf
@@ -340,12 +340,14 @@ def fit_counts_batch(
     lapse: float = 0.0,
     slope_bounds: tuple[float, float] | None = None,
     iterations: int = 100,
+    start: tuple[float, float] | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """ML fits of many count vectors over the same distinct x at once (for bootstraps).
 
     Rows of ``k`` and ``n`` (B x m) are data sets over the distinct values ``x`` (m). Fisher
-    scoring with step halving from the grid start, all rows together; the bounds are those
-    of the fit of all rows' data (the span of ``x``). Rows with every answer alike, or with
+    scoring with step halving from ``start`` (threshold, slope: for a bootstrap, the fit of
+    the original data) or else the grid start, all rows together; the bounds are those of
+    the fit of all rows' data (the span of ``x``). Rows with every answer alike, or with
     trials at a single x, give NaN.
     Returns threshold, slope and at_bound arrays (B).
     """
@@ -358,7 +360,12 @@ def fit_counts_batch(
     model = _model(function, guess, lapse, _axis(function, x[used]), slope_bounds)
     model = _Model(function, guess, lapse, _axis(function, x), model.lo, model.hi)
     bad = (k.sum(1) == 0) | (k.sum(1) == n.sum(1)) | ((n > 0).sum(1) < 2)
-    theta = _estimate_rows(model, k, n, iterations)
+    if start is not None:
+        loc = np.log(start[0]) if function == "weibull" else start[0]
+        first = np.clip([loc, np.log(start[1])], model.lo, model.hi)
+        theta = _estimate_rows(model, k, n, iterations, np.tile(first, (len(k), 1)))
+    else:
+        theta = _estimate_rows(model, k, n, iterations)
     fits = _result(model, theta, k, n, 0)
     t = np.array([f["threshold"] for f in fits])
     s = np.array([f["slope"] for f in fits])
@@ -366,9 +373,11 @@ def fit_counts_batch(
     return t, s, np.array([f["at_bound"] for f in fits]) & ~bad
 
 
-def _estimate_rows(model: _Model, k: np.ndarray, n: np.ndarray, iterations: int) -> np.ndarray:
+def _estimate_rows(
+    model: _Model, k: np.ndarray, n: np.ndarray, iterations: int, theta: np.ndarray | None = None
+) -> np.ndarray:
     """Fisher scoring with step halving, all rows at once; separated rows go to the bound."""
-    theta = model.start(k, n)
+    theta = model.start(k, n) if theta is None else theta
     sep, mid = model.separated(k, n)
     theta[sep] = np.column_stack([mid[sep], np.full(sep.sum(), model.hi[1])])
     rows = np.flatnonzero(~sep)

@@ -192,7 +192,7 @@ def _row(who, level, values, answers, boot, revs: float, options) -> dict:
     if len(k) == 0:
         row["_boot"] = ([], [])
         return row
-    t, s, _ = fit_counts_batch(ux, k, n, **options)
+    t, s, _ = fit_counts_batch(ux, k, n, **options, start=(fit["threshold"], fit["slope"]))
     row["_boot"] = (t, s)
     return row
 

@@ -57,11 +57,12 @@ def test_batch_fit_agrees_with_the_single_fit(function):
     n = np.full((50, x.size), 6)
     k = rng.binomial(6, psychometric(x, 10, 1.5), size=n.shape)
     t, s, _ = fit_counts_batch(x, k, n, function=function)
+    t0, s0, _ = fit_counts_batch(x, k, n, function=function, start=(10.0, 1.5))
     for b in range(0, 50, 7):
         yes = np.concatenate([[1] * kk + [0] * (6 - kk) for kk in k[b]])
         fit = fit_psychometric(np.repeat(x, 6), yes, function=function)
-        assert t[b] == pytest.approx(fit["threshold"], abs=1e-6)
-        assert s[b] == pytest.approx(fit["slope"], rel=1e-5)
+        assert t[b] == pytest.approx(fit["threshold"], abs=1e-6) == t0[b]
+        assert s[b] == pytest.approx(fit["slope"], rel=1e-5) == s0[b]
 
 
 def test_psychometric_values():
