@@ -57,8 +57,9 @@ def threshold_estimates(
     ``reversals_mean`` (Levitt's estimate, meaningful for staircases): with ``trial_order``
     naming a column that orders each participant's trials, the reversals of each
     participant x procedure x track are recomputed
-    (:func:`~perceptlab.analysis.staircase.track_reversals`; a reversal at an end of the
-    grid, where the track cannot move, is not seen), and the mean of the last ``reversals``
+    (:func:`~perceptlab.analysis.staircase.track_reversals`; not seen are a reversal at an
+    end of the grid, where the track cannot move, and one made by the last answer, whose
+    next value was never presented), and the mean of the last ``reversals``
     of them (all if None) is given, the reversals of the procedures of a group taken
     together; pooled: the mean over participants. Without ``trial_order`` it is NaN.
 
