@@ -112,7 +112,7 @@ class QuestPlus:
         self._log_post = np.zeros(t.size)
         self._post = np.full(t.size, 1.0 / t.size)
         self.trials: list[tuple[float, bool]] = []
-        self._next = self._select(self._post)
+        self._next: float | None = None  # selected on first use (a replay selects once)
 
     @classmethod
     def from_history(cls, history: Iterable[tuple[float, bool]], **params) -> QuestPlus:
@@ -174,13 +174,19 @@ class QuestPlus:
     @property
     def value(self) -> float | None:
         """The x to present next; None once stopped."""
-        return None if self.stopped else self._next
+        if self.stopped:
+            return None
+        if self._next is None:
+            self._next = self._select(self._post)
+        return self._next
 
     def update(self, x: float, yes: bool) -> None:
         """Multiply the posterior by the likelihood of answer ``yes`` at ``x``."""
+        if self.stopped:
+            raise ValueError("the procedure has stopped: it takes no more answers")
         self._log_post, self._post = self._posterior_after(x, bool(yes))
         self.trials.append((float(x), bool(yes)))
-        self._next = self._select(self._post)
+        self._next = None
 
     def after(self, yes: bool) -> float | None:
         """The value after answering ``yes`` at :attr:`value`, without changing state."""

@@ -95,6 +95,8 @@ def test_stops_by_trials_and_by_posterior_sd():
     q = QuestPlus(**PARAMS, stop_trials=5)
     simulate_observer(q, threshold=10, slope=2, rng=1)
     assert len(q.trials) == 5 and q.stopped and q.value is None and q.candidates == ()
+    with pytest.raises(ValueError, match="stopped"):
+        q.update(10, True)
     q = QuestPlus(**PARAMS, stop_sd=0.4)
     history = simulate_observer(q, threshold=10, slope=2, rng=1)
     assert q.estimate()["threshold_sd"] <= 0.4 and q.value is None
