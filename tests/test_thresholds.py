@@ -205,3 +205,13 @@ def test_participants_without_an_estimate_and_other_rows():
         threshold_estimates(data.assign(yes=data.yes * 2))
     with pytest.raises(ValueError, match="ci must be"):
         threshold_estimates(data, ci=95)
+
+
+def test_the_declared_function_is_the_one_fitted(simulated):
+    few = simulated[simulated.participant.isin(["p00", "p01"]) & (simulated.procedure == "quest")]
+    out = threshold_estimates(few, function="weibull", guess=0.1, lapse=0.02, n_boot=50)
+    one = few[few.participant == "p01"]
+    fit = fit_psychometric(one.x, one.yes, function="weibull", guess=0.1, lapse=0.02)
+    row = out[out.participant == "p01"].iloc[0]
+    assert row.threshold == fit["threshold"] and row.slope == fit["slope"]
+    assert row.method.startswith("ML weibull fit (guess 0.1, lapse 0.02)")
