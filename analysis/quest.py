@@ -27,6 +27,9 @@ from scipy import special
 from .psychometric import FUNCTIONS, psychometric
 
 _TIE = 1e-9
+# entries of P(yes | x, theta) at most: 16 MB. A replay builds the table on every request;
+# 1e6 entries took 0.1 s to build and 0.03-0.08 s a selection on a loaded 2-core machine
+MAX_TABLE = 2_000_000
 
 
 class QuestPlus:
@@ -106,6 +109,12 @@ class QuestPlus:
         self.function, self.guess = function, float(guess)
         self.stop_trials, self.stop_sd = stop_trials, stop_sd
         self.estimates_lapse = lapses is not None
+        size = self.grid.size * axes[0].size * axes[1].size * axes[2].size
+        if size > MAX_TABLE:
+            raise ValueError(
+                f"the likelihood table (stimulus values x thresholds x slopes x lapses) would "
+                f"have {size} entries, more than {MAX_TABLE}: use coarser grids"
+            )
         t, s, lam = (a.ravel() for a in np.meshgrid(*axes, indexing="ij"))
         self._params = {"threshold": t, "slope": s, "lapse": lam}
         self._like = self._likelihood(self.grid)  # X x parameters: P(yes | x, theta)

@@ -153,5 +153,7 @@ def test_bad_parameters_say_what_is_wrong():
         QuestPlus(grid=[0, 1], thresholds=[1], slopes=[1], function="weibull")
     with pytest.raises(ValueError, match="guess"):
         QuestPlus(**PARAMS, guess=0.5, lapse=0.5)
+    with pytest.raises(ValueError, match="likelihood table .* 20000000 entries"):
+        QuestPlus(grid=range(2000), thresholds=range(2000), slopes=range(1, 6))
     with pytest.raises(ValueError, match="impossible"):
         QuestPlus(grid=[1, 2], thresholds=[1], slopes=[1], guess=0.0).update(-800, True)
