@@ -20,6 +20,7 @@ _EXPORTS = {
     "analyze": "result",
     "to_text": "text",
     # adaptive procedures and threshold estimates
+    "Observer": "observers",
     "QuestPlus": "quest",
     "Staircase": "staircase",
     "fit_psychometric": "psychometric",

@@ -1,4 +1,4 @@
-"""Simulated observers: answer an adaptive procedure from a known psychometric function."""
+"""Simulated observers: answers from a known psychometric function, for tests and bots."""
 
 from __future__ import annotations
 
@@ -7,6 +7,41 @@ import numpy as np
 from .psychometric import psychometric
 from .quest import QuestPlus
 from .staircase import Staircase
+
+
+class Observer:
+    """A simulated observer: answers yes at x with probability P(yes | x).
+
+    ``P`` is :func:`~perceptlab.analysis.psychometric.psychometric` with the observer's
+    parameters; each answer is ``rng.random() < P`` (one draw per answer, so a seed gives the
+    same answers to the same values). For bots answering trial by trial, e.g. over HTTP.
+
+    Examples
+    --------
+    >>> from perceptlab.analysis.observers import Observer
+    >>> bot = Observer(threshold=10, slope=2, rng=3)
+    >>> [bot.answer(x) for x in (6, 10, 14)]
+    [False, True, True]
+    """
+
+    def __init__(
+        self,
+        threshold: float,
+        slope: float,
+        function: str = "logistic",
+        guess: float = 0.0,
+        lapse: float = 0.0,
+        rng: np.random.Generator | int | None = None,
+    ) -> None:
+        self.params = dict(
+            threshold=threshold, slope=slope, function=function, guess=guess, lapse=lapse
+        )
+        psychometric(1.0, **self.params)  # bad parameters fail here, not at the first answer
+        self.rng = np.random.default_rng(rng)
+
+    def answer(self, x: float) -> bool:
+        """A yes (True) or no at stimulus value ``x``."""
+        return bool(self.rng.random() < psychometric(x, **self.params))
 
 
 def simulate_observer(
@@ -21,7 +56,8 @@ def simulate_observer(
 ) -> list[tuple[float, bool]]:
     """Run ``procedure`` to its stop with an observer answering yes with P(yes | x).
 
-    Each answer is yes with probability :func:`~perceptlab.analysis.psychometric.psychometric`
+    Each answer is :meth:`Observer.answer` of an observer with these parameters: yes with
+    probability :func:`~perceptlab.analysis.psychometric.psychometric`
     ``(x, threshold, slope, function, guess, lapse)``, drawn as ``rng.random() < P``.
     The procedure is updated in place; the history of this run is returned.
 
@@ -51,11 +87,11 @@ def simulate_observer(
     >>> Staircase.from_history(history, grid=range(0, 21), start=15, stop_trials=30).stopped
     True
     """
-    rng = np.random.default_rng(rng)
+    observer = Observer(threshold, slope, function, guess, lapse, rng)
     history: list[tuple[float, bool]] = []
     while procedure.value is not None and len(history) < max_trials:
         x = procedure.value
-        yes = bool(rng.random() < psychometric(x, threshold, slope, function, guess, lapse))
+        yes = observer.answer(x)
         if isinstance(procedure, QuestPlus):
             procedure.update(x, yes)
         else:

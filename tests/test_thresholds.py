@@ -215,3 +215,16 @@ def test_the_declared_function_is_the_one_fitted(simulated):
     row = out[out.participant == "p01"].iloc[0]
     assert row.threshold == fit["threshold"] and row.slope == fit["slope"]
     assert row.method.startswith("ML weibull fit (guess 0.1, lapse 0.02)")
+
+
+def test_observer_answers_at_the_rate_of_its_function():
+    from perceptlab.analysis import Observer
+
+    bot = Observer(threshold=10, slope=2, guess=0.5, lapse=0.04, rng=9)
+    rate = np.mean([bot.answer(10.5) for _ in range(4000)])
+    expected = 0.5 + 0.46 / (1 + np.exp(-1))  # guess + (1 - guess - lapse) * logistic(1)
+    assert abs(rate - expected) < 3 * np.sqrt(expected * (1 - expected) / 4000)
+    a, b = (Observer(10, 2, guess=0.5, lapse=0.04, rng=9) for _ in range(2))
+    assert [a.answer(x) for x in range(20)] == [b.answer(x) for x in range(20)]  # a seed replays
+    with pytest.raises(ValueError, match="guess"):
+        Observer(10, 2, guess=0.7, lapse=0.4)
