@@ -28,9 +28,9 @@ class Staircase:
        value of the trial that turned the track) is appended to :attr:`reversals`. Levitt's
        reversals are direction changes of the track, so steps in the same direction, or
        answers that ask for no step, never count.
-    3. The step size is ``steps[r]`` after r reversals, the reversal this step makes
-       included (so the first step after the first reversal is ``steps[1]``); the last size
-       repeats.
+    3. The step size is ``steps[r]``, r the number of reversals so far counting the one
+       this step makes (so the step that makes the first reversal is already ``steps[1]``);
+       the last size repeats.
     4. The new value is x -/+ step **snapped to the nearest grid value** (the lower one on a
        tie) and clamped to the grid's ends; a step that would snap back onto x moves one grid
        value, so the track always moves unless it is at an end of the grid. At an end a
