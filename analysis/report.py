@@ -1,19 +1,17 @@
-"""Self-contained HTML report (Jinja2 template, matplotlib figures inlined as PNG)."""
+"""Self-contained HTML report (Jinja2 template, matplotlib figures inlined as PNG).
+
+``stylesheet_text`` and ``html_table`` live in :mod:`._html` and are re-exported here.
+"""
 
 from __future__ import annotations
 
-import base64
-import html
-import io
-
 import jinja2
 import markupsafe
-import matplotlib
 
-matplotlib.use("Agg")  # headless: reports are written by servers and CI
-import matplotlib.pyplot as plt  # noqa: E402
+from ._html import html_table, plt, stylesheet_text  # plt: pyplot on the headless backend
+from ._html import png_base64 as _png
 
-from . import apa  # noqa: E402
+__all__ = ["figures", "html_table", "stylesheet_text", "to_html"]
 
 MAX_FIGURES = 16
 
@@ -75,30 +73,6 @@ ADJUST_NOTES = {
     "sidak": "Šidák-adjusted.",
     "none": "Not adjusted for multiple comparisons.",
 }
-
-
-def _cell(value) -> str:
-    if isinstance(value, float):
-        return apa.fmt_num(value, 4) if abs(value) >= 1e-3 or value == 0 else f"{value:.3g}"
-    return "–" if value is None else html.escape(str(value))
-
-
-def html_table(rows: list[dict], keys: list[str] | None = None) -> markupsafe.Markup:
-    if not rows:
-        return markupsafe.Markup("<p>(none)</p>")
-    keys = keys or list(rows[0])
-    head = "".join(f"<th>{html.escape(k)}</th>" for k in keys)
-    body = "".join(
-        "<tr>" + "".join(f"<td>{_cell(r.get(k))}</td>" for k in keys) + "</tr>" for r in rows
-    )
-    return markupsafe.Markup(f"<table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>")
-
-
-def _png(fig) -> str:
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=90, bbox_inches="tight")
-    plt.close(fig)
-    return base64.b64encode(buf.getvalue()).decode("ascii")
 
 
 def _error_bar(row: dict) -> float:
@@ -217,10 +191,3 @@ def to_html(
         stylesheet=stylesheet,
         css=markupsafe.Markup(stylesheet_text()) if stylesheet is None else "",
     )
-
-
-def stylesheet_text() -> str:
-    """The report's CSS (package data ``perceptlab/analysis/report.css``)."""
-    from importlib.resources import files
-
-    return files("perceptlab.analysis").joinpath("report.css").read_text(encoding="utf-8")
