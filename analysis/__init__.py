@@ -19,6 +19,11 @@ _EXPORTS = {
     "planned_contrasts": "planned",
     "analyze": "result",
     "to_text": "text",
+    # choice (2AFC) trials
+    "pair_proportions": "choice",
+    "order_bias": "choice",
+    "bradley_terry": "scale_values",
+    "bradley_terry_test": "scale_values",
 }
 __all__ = sorted(_EXPORTS)
 

@@ -40,12 +40,33 @@ def adjust_family(
     if adjust == "none":
         return p, p.copy(), stats.t.ppf(1 - alpha / 2, df)
     crit = stats.t.ppf(1 - alpha / (2 * m), df)
-    if adjust == "bonferroni":
-        return p, np.minimum(1.0, p * m), crit
-    if adjust != "holm":
+    if adjust not in ("bonferroni", "holm"):
         raise ValueError(f"`adjust` must be one of {ADJUSTMENTS}, not {adjust!r}")
+    return p, adjust_p(p, adjust), crit
+
+
+P_ADJUSTMENTS = ("holm", "bonferroni", "sidak", "none")
+
+
+def adjust_p(p: np.ndarray, adjust: str) -> np.ndarray:
+    """Adjusted p-values of one family of ``m = len(p)`` tests, as R's ``p.adjust`` gives them.
+
+    holm: step-down, ``max_{j <= i} min(1, (m - j + 1) p_(j))`` in ascending order of p;
+    bonferroni: ``min(1, m p)``; sidak: ``1 - (1 - p)^m``; none: p. Missing p sort last in
+    holm's order (m counts them), as in :func:`adjust_family`.
+    """
+    p = np.asarray(p, dtype=float)
+    m = len(p)
+    if adjust == "none":
+        return p.copy()
+    if adjust == "bonferroni":
+        return np.minimum(1.0, p * m)
+    if adjust == "sidak":
+        return 1 - (1 - p) ** m
+    if adjust != "holm":
+        raise ValueError(f"`adjust` must be one of {P_ADJUSTMENTS}, not {adjust!r}")
     order = np.argsort(np.where(np.isnan(p), np.inf, p), kind="stable")
     stepped = np.maximum.accumulate(np.minimum(1.0, p[order] * (m - np.arange(m))))
     out = np.empty(m)
     out[order] = stepped
-    return p, out, crit
+    return out
