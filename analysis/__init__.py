@@ -19,11 +19,13 @@ _EXPORTS = {
     "planned_contrasts": "planned",
     "analyze": "result",
     "to_text": "text",
-    # choice (2AFC) trials
+    # choice (2AFC) trials and their report
     "pair_proportions": "choice",
     "order_bias": "choice",
     "bradley_terry": "scale_values",
     "bradley_terry_test": "scale_values",
+    "choice_report": "choice_html",
+    "choice_figures": "choice_html",
 }
 __all__ = sorted(_EXPORTS)
 
