@@ -27,6 +27,11 @@ def turning_points(x: np.ndarray) -> np.ndarray:
 
     Repeated values (a step not taken) do not break a run; the reversal is the last value
     before x moves the other way.
+
+    Examples
+    --------
+    >>> turning_points(np.array([8, 9, 10, 10, 9, 9.5, 9.5, 10]))
+    array([3, 4])
     """
     moves = np.flatnonzero(np.diff(x) != 0)
     signs = np.sign(np.diff(x)[moves])

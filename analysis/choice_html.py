@@ -53,7 +53,8 @@ PAIR_KEYS = ["pair", "alternative_a", "alternative_b", "n", "k", "proportion", "
              "ci_low", "ci_high", "participants"]  # fmt: skip
 SCALE_KEYS = ["item", "scale", "se", "ci_low", "ci_high", "worth", "wins", "n_comparisons"]
 ESTIMATE_KEYS = ["participant", "n_trials", "threshold", "threshold_ci_low", "threshold_ci_high",
-                 "slope", "slope_ci_low", "slope_ci_high", "reversals_mean"]  # fmt: skip
+                 "slope", "slope_ci_low", "slope_ci_high", "reversals_mean", "at_bound",
+                 "method"]  # fmt: skip
 
 
 def _filled(data: pd.DataFrame, column: str) -> pd.Series:
@@ -111,6 +112,20 @@ def _shared_levels(pairs: pd.DataFrame, table: pd.DataFrame, factors: list[str])
         table[factor] = table["pair"].map(levels).map(_level)
 
 
+def _estimates(adaptive, trial, function, guess, lapse, n_boot, ci, group) -> pd.DataFrame:
+    """The adaptive procedures' estimates, by :func:`perceptlab.analysis.threshold_estimates`."""
+    import inspect
+
+    from . import threshold_estimates
+
+    options = dict(x="x", yes="yes", participant="participant", procedure="procedure",
+                   function=function, guess=guess, lapse=lapse, n_boot=n_boot, ci=ci, seed=0,
+                   group=group)  # fmt: skip
+    if trial is not None and "trial_order" in inspect.signature(threshold_estimates).parameters:
+        options["trial_order"] = trial  # so reversals_mean is computed
+    return threshold_estimates(adaptive, **options)
+
+
 def analyse(
     data: pd.DataFrame,
     *,
@@ -164,13 +179,7 @@ def analyse(
             png_bytes(fig),
         )
         if estimates is None:
-            from . import threshold_estimates  # the adaptive procedures' estimates
-
-            estimates = threshold_estimates(
-                adaptive, x="x", yes="yes", participant="participant", procedure="procedure",
-                function=function, guess=guess, lapse=lapse, n_boot=n_boot, ci=ci, seed=0,
-                group=group,
-            )  # fmt: skip
+            estimates = _estimates(adaptive, trial, function, guess, lapse, n_boot, ci, group)
         key = group or "procedure"
         estimates = estimates.copy()
         estimates["participant"] = estimates["participant"].astype(str)
@@ -188,6 +197,12 @@ def analyse(
 def choice_figures(data: pd.DataFrame, **options) -> dict[str, bytes]:
     """The report's figures as PNG bytes by name (``bradley_terry``, ``bradley_terry_levels``,
     ``staircases``, ``thresholds``, those the data allow); options as :func:`choice_report`.
+
+    Examples
+    --------
+    >>> trials = pd.DataFrame({"chosen": ["A", "A", "B"], "unchosen": ["B", "B", "A"]})
+    >>> {name: png[:4] for name, png in choice_figures(trials).items()}
+    {'bradley_terry': b'\x89PNG'}
     """
     return {name: png for name, (_, png) in analyse(data, **options)["figures"].items()}
 
@@ -280,8 +295,8 @@ def choice_report(
     estimate_keys = []
     if estimates is not None:
         extra = [f for f in (factors or []) if f in estimates.columns and f != result["key"]]
-        estimate_keys = [result["key"], *extra]
-        estimate_keys += [k for k in ESTIMATE_KEYS if k in estimates.columns]
+        estimate_keys = ["participant", result["key"], *extra]
+        estimate_keys += [k for k in ESTIMATE_KEYS[1:] if k in estimates.columns]
     n_people = data["participant"].nunique() if "participant" in data.columns else None
     counts = f"{result['n_pairs']} pair trial(s) and {result['n_adaptive']} adaptive trial(s)" + (
         f" of {n_people} participant(s)." if n_people is not None else "."
