@@ -80,17 +80,6 @@ def _records(frame: pd.DataFrame) -> list[dict]:
     ]
 
 
-def _procedure_levels(adaptive: pd.DataFrame, estimates: pd.DataFrame, factors, key) -> None:
-    """Add each factor's level of the procedure (or group) a row of estimates is about."""
-    for factor in factors:
-        if factor == key or factor not in adaptive.columns:
-            continue
-        levels = adaptive.groupby(adaptive[key].astype(str))[factor].agg(
-            lambda s: s.dropna().iloc[0] if s.dropna().nunique() == 1 else None
-        )
-        estimates[factor] = estimates[key].astype(str).map(levels).map(_level)
-
-
 def _level(value):
     """A factor level as text: 9, not 9.0, where a CSV reader made numbers of the levels."""
     if isinstance(value, float) and value.is_integer():
@@ -98,18 +87,49 @@ def _level(value):
     return None if value is None or value != value else str(value)
 
 
+def _constant(values: pd.Series):
+    """The one level of a set of trials, None where they have several (or none)."""
+    values = values.dropna()
+    return _level(values.iloc[0]) if values.nunique() == 1 else None
+
+
+def _procedure_levels(adaptive: pd.DataFrame, estimates: pd.DataFrame, factors, key) -> None:
+    """Add each factor's level of the procedure (or group) a row of estimates is about."""
+    for factor in factors:
+        if factor != key and factor in adaptive.columns:
+            levels = adaptive.groupby(adaptive[key].astype(str))[factor].agg(_constant)
+            estimates[factor] = estimates[key].astype(str).map(levels)
+
+
 def _shared_levels(pairs: pd.DataFrame, table: pd.DataFrame, factors: list[str]) -> None:
     """Add each factor's level shared by a pair's trials (empty where they differ)."""
-    names = [" vs ".join(sorted(p)) for p in zip(pairs["chosen"].astype(str),
-             pairs["unchosen"].astype(str), strict=True)]  # fmt: skip
-    by_pair = pairs.assign(_pair=names)
+    chosen, unchosen = pairs["chosen"].astype(str), pairs["unchosen"].astype(str)
+    masks = [
+        ((chosen == a) & (unchosen == b)) | ((chosen == b) & (unchosen == a))
+        for a, b in zip(table["alternative_a"], table["alternative_b"], strict=True)
+    ]
     for factor in factors:
-        if factor not in pairs.columns:
+        if factor in pairs.columns:
+            table[factor] = [_constant(pairs.loc[mask, factor]) for mask in masks]
+
+
+def _levels_by_factor(pairs: pd.DataFrame, factors, ci: float, warnings: list) -> list[dict]:
+    """Scale values of the compared factor's levels per level of each other factor."""
+    compared = pairs[_filled(pairs, "chosen_level")]
+    out = []
+    for factor in factors:
+        if factor not in compared.columns or compared[factor].dropna().nunique() < 2:
             continue
-        levels = by_pair.groupby("_pair")[factor].agg(
-            lambda s: s.dropna().iloc[0] if s.dropna().nunique() == 1 else None
-        )
-        table[factor] = table["pair"].map(levels).map(_level)
+        what = f"levels of the compared factor, by {factor}"
+        rows = compared.assign(**{factor: compared[factor].map(_level)})
+        try:
+            scale = bradley_terry(rows, "chosen_level", "unchosen_level", by=factor, ci=ci)
+            test = bradley_terry_test(rows, "chosen_level", "unchosen_level", by=factor)
+        except ValueError as error:
+            warnings.append(f"Bradley-Terry scale values of the {what}: {error}")
+            continue
+        out.append({"what": what, "table": scale, "test": test, "by": factor})
+    return out
 
 
 def _estimates(adaptive, trial, function, guess, lapse, n_boot, ci, group) -> pd.DataFrame:
@@ -168,6 +188,7 @@ def analyse(
             fig = scale_plot(scale, f"Bradley-Terry scale values of the {what}", ci)
             name = "bradley_terry" if winner == "chosen" else "bradley_terry_levels"
             out["figures"][name] = (f"Bradley-Terry scale values of the {what}", png_bytes(fig))
+        out["scales"] += _levels_by_factor(pairs, factors or [], ci, out["warnings"])
     if len(adaptive):
         x_label = parameter_label(parameter)
         trial = "trial" if "trial" in adaptive.columns else None
@@ -196,7 +217,8 @@ def analyse(
 
 def choice_figures(data: pd.DataFrame, **options) -> dict[str, bytes]:
     """The report's figures as PNG bytes by name (``bradley_terry``, ``bradley_terry_levels``,
-    ``staircases``, ``thresholds``, those the data allow); options as :func:`choice_report`.
+    ``staircases``, ``thresholds``, those the data allow); options: those of
+    :func:`choice_report` but ``title``, ``summary`` and ``stylesheet``.
 
     Examples
     --------
@@ -277,17 +299,20 @@ def choice_report(
     )
     scales = []
     for bt in result["scales"]:
-        test = bt["test"].to_dict("records")[0]
-        table = bt["table"]
+        table, by = bt["table"], bt.get("by")
+        references = sorted(set(table.loc[table["se"].isna(), "item"].astype(str)))
+        lines = []
+        for test in bt["test"].to_dict("records"):
+            lines.append(
+                (f"{by} = {test[by]}: " if by else "")
+                + f"χ²({test['df']}) = {apa.fmt_num(test['chi2'])}, {apa.fmt_p(test['p'])}; "
+                f"residual deviance {apa.fmt_num(test['deviance'])} on {test['deviance_df']} df"
+            )
         scales.append({
             "what": bt["what"],
-            "table": html_table(_records(table), SCALE_KEYS),
-            "reference": f"the reference {table.loc[table['se'].isna(), 'item'].iloc[0]!s}",
-            "test": (
-                f"Likelihood-ratio test of equal scale values: χ²({test['df']}) = "
-                f"{apa.fmt_num(test['chi2'])}, {apa.fmt_p(test['p'])}; residual deviance "
-                f"{apa.fmt_num(test['deviance'])} on {test['deviance_df']} df."
-            ),
+            "table": html_table(_records(table), ([by] if by else []) + SCALE_KEYS),
+            "reference": f"the reference {' / '.join(references)}",
+            "test": "Likelihood-ratio test of equal scale values: " + "; ".join(lines) + ".",
         })  # fmt: skip
     pairs = result["pairs"]
     estimates = result["estimates"]

@@ -117,6 +117,9 @@ def test_pairs_only(pairs):
     assert "70 of 144" in page  # order bias: binom.test(70, 144)
     assert "pooled over participants" in page
     assert "<td>9</td>" in page and "<td>9.0000</td>" not in page  # a level, not a number
+    # profile levels by duration: glm scale and SE at duration 9, choice_fixtures.json
+    assert "levels of the compared factor, by duration" in page
+    assert "<td>0.3365</td><td>0.4140</td>" in page
 
 
 def test_adaptive_only(adaptive):
