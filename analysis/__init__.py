@@ -9,6 +9,13 @@ start without pandas or scipy. ``to_html`` lives in :mod:`perceptlab.analysis.re
 from importlib import import_module
 
 _EXPORTS = {
+    # choice (2AFC) trials and their report
+    "pair_proportions": "choice",
+    "order_bias": "choice",
+    "bradley_terry": "scale_values",
+    "bradley_terry_test": "scale_values",
+    "choice_report": "choice_html",
+    "choice_figures": "choice_html",
     "RMAnova": "anova",
     "rm_anova": "anova",
     "descriptives": "descriptives",
@@ -19,13 +26,6 @@ _EXPORTS = {
     "planned_contrasts": "planned",
     "analyze": "result",
     "to_text": "text",
-    # choice (2AFC) trials and their report
-    "pair_proportions": "choice",
-    "order_bias": "choice",
-    "bradley_terry": "scale_values",
-    "bradley_terry_test": "scale_values",
-    "choice_report": "choice_html",
-    "choice_figures": "choice_html",
 }
 __all__ = sorted(_EXPORTS)
 
