@@ -3,6 +3,11 @@
 Both take the long export (one row per choice trial) and test proportions exactly: the
 binomial test against 1/2 and the Clopper-Pearson interval. Bradley-Terry scale values are in
 :mod:`.scale_values`.
+
+References
+----------
+Clopper, C. J., & Pearson, E. S. (1934). The use of confidence or fiducial limits illustrated
+in the case of the binomial. *Biometrika*, 26(4), 404-413.
 """
 
 from __future__ import annotations

@@ -6,12 +6,23 @@ Bradley & Terry (1952) give each item :math:`i` a worth :math:`\pi_i > 0` with
           = \operatorname{logit}^{-1}(\lambda_i - \lambda_j), \qquad \lambda_i = \log \pi_i,
 
 a logistic regression without intercept on the difference design matrix (a row per pair
-:math:`(i, j)`: +1 in column :math:`i`, -1 in column :math:`j`; Agresti, *Categorical Data
-Analysis*, 3rd ed., sec. 11.6). The reference item's :math:`\lambda` is fixed at 0 (the first
-item, as R's BradleyTerry2 and ``glm(cbind(wins, losses) ~ 0 + X, family = binomial)`` with
-that column dropped do). The ML estimate exists iff every split of the items into two sets has
-a choice of each set over the other (Zermelo 1929; Ford 1957): the comparison graph is
-connected and no set of items never lost (or never won) against the rest.
+:math:`(i, j)`: +1 in column :math:`i`, -1 in column :math:`j`; Agresti 2013, the
+Bradley-Terry model in the chapter on matched pairs). The reference item's :math:`\lambda` is
+fixed at 0 (the first item, as R's BradleyTerry2 and
+``glm(cbind(wins, losses) ~ 0 + X, family = binomial)`` with that column dropped do). The ML
+estimate exists iff every split of the items into two sets has a choice of each set over the
+other (Zermelo 1929; Ford 1957): the comparison graph is connected and no set of items never
+lost (or never won) against the rest.
+
+References
+----------
+Bradley, R. A., & Terry, M. E. (1952). Rank analysis of incomplete block designs: I. The
+method of paired comparisons. *Biometrika*, 39(3/4), 324-345.
+Agresti, A. (2013). *Categorical Data Analysis* (3rd ed.). Wiley.
+Zermelo, E. (1929). Die Berechnung der Turnier-Ergebnisse als ein Maximumproblem der
+Wahrscheinlichkeitsrechnung. *Mathematische Zeitschrift*, 29, 436-460.
+Ford, L. R. (1957). Solution of a ranking problem from binary comparisons. *The American
+Mathematical Monthly*, 64(8), 28-33.
 """
 
 from __future__ import annotations

@@ -2,7 +2,8 @@
 # intervals (binom.test), Holm and Bonferroni adjustments (p.adjust), and Bradley-Terry scale
 # values as a logistic regression without intercept on the difference design matrix
 # (glm(cbind(wins, losses) ~ 0 + X, family = binomial); Agresti, Categorical Data Analysis,
-# 3rd ed., sec. 11.6), with the likelihood-ratio test of equal scale values from the deviances.
+# 3rd ed., the Bradley-Terry model), with the likelihood-ratio test of equal scale values from
+# the deviances.
 #
 # Run from the repository root:   Rscript tests/r/make_choice_fixtures.R
 # (Debian packages: r-base-core r-cran-jsonlite). It writes the data set it analyses,
