@@ -21,7 +21,7 @@ import numpy as np
 from perceptlab.stimuli.blinks import blink_curve, downsample, lower_lid
 from perceptlab.stimuli.clip import Clip, check_keys, standard_curve
 from perceptlab.stimuli.face import EyeRegion, character
-from perceptlab.stimuli.make_keys import choice, flag, integer, named
+from perceptlab.stimuli.make_keys import choice, flag, integer, named, tenths
 from perceptlab.stimuli.mesh_render import RENDERERS, mesh_eyes
 from perceptlab.stimuli.recordings import blink_data
 
@@ -50,7 +50,7 @@ def render_blink(
     check_keys(stimulus, make, BLINK_KEYS)
     exemplar = integer(stimulus, "exemplar", make.get("exemplar", 1), lo=1)
     duration = make.get("duration_frames")
-    duration = None if duration in (None, "") else integer(stimulus, "duration_frames", duration, 3)
+    duration = None if duration in (None, "") else tenths(stimulus, "duration_frames", duration, 3)
     amplitude = choice(stimulus, "amplitude", make.get("amplitude", "FC"), {"fc": "FC", "nc": "NC"})
     blur = flag(stimulus, "blur", make.get("blur", "blur"))
     try:

@@ -52,7 +52,12 @@ package's choice.
 A blink "of N frames" at 30 fps spans N frames from its start to its end key inclusive:
 ``10 (N - 1) + 1`` frames at 300 fps (Figure 2.8: 61 and 101 frames are the 7- and 11-frame
 blinks). Its closed frame is snapped to a 30 fps frame so that a fully closed blink without blur
-shows a fully closed frame.
+shows a fully closed frame: closing takes the exemplar's closing fraction of the N - 1 intervals,
+rounded to whole frames (3 of 8 for a 9-frame model blink), at most ``floor(N) - 2`` of them.
+N may be any multiple of 0.1 (drawn at 300 fps, 7.5 frames are 66 drawn frames): opening then
+takes the fraction, so a blink closes on a frame and ends between two, and a 7.5-frame blink lies
+between the 7- and 8-frame ones in closure duration. SL and SL-ease keep their apex at
+(N - 1) / 2. Whole N give the curves they gave before fractions were allowed.
 
 References
 ----------
@@ -70,6 +75,7 @@ Examples
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Literal
 
@@ -249,8 +255,21 @@ def downsample(high: np.ndarray, factor: int = 10, blur: bool = True) -> np.ndar
     return high[idx].astype(float).mean(axis=1)
 
 
-def _apex_30(n_frames: int, fraction: float) -> int:
-    return int(min(max(round((n_frames - 1) * fraction), 1), n_frames - 2))
+def _apex_30(n_frames: float, fraction: float) -> int:
+    """The closed frame of an ``n_frames`` blink: whole, after at least one frame of closing,
+    before at least one of opening (see the module's Notes for fractional ``n_frames``)."""
+    return int(min(max(round((n_frames - 1) * fraction), 1), math.floor(n_frames - 2)))
+
+
+def _intervals(duration_frames: float, factor: int) -> int:
+    """Intervals at ``30 × factor`` fps of an N-frame blink; ValueError if not whole."""
+    scaled = factor * (duration_frames - 1)
+    if abs(scaled - round(scaled)) > 1e-6:
+        raise ValueError(
+            f"duration_frames: must be a multiple of 1/{factor} frame (the blink is drawn at "
+            f"{factor} x the clip's rate), got {duration_frames}"
+        )
+    return int(round(scaled))
 
 
 POOL_SIZE = 100
@@ -315,7 +334,7 @@ def exemplars(model: PCAProfileModel, real: list[np.ndarray], seed: int = 0) -> 
 def blink_curve(
     profile: str,
     *,
-    duration_frames: int | None = None,
+    duration_frames: float | None = None,
     amplitude: Amplitude = "FC",
     exemplar: int = 1,
     seed: int = 0,
@@ -329,9 +348,10 @@ def blink_curve(
     ----------
     profile : str
         One of :data:`PROFILES` (case-insensitive).
-    duration_frames : int, optional
-        Blink length in 30 fps frames (N, start and end keys inclusive); by default the model
-        exemplar's duration ("model" and the textbook curves) or the recording's ("real").
+    duration_frames : float, optional
+        Blink length in 30 fps frames (N, start and end keys inclusive), a multiple of
+        ``1 / factor`` such as 7.5 (see Notes); by default the model exemplar's duration
+        ("model" and the textbook curves) or the recording's ("real").
     amplitude : {"FC", "NC"}
         Fully or naturally closed.
     exemplar : int
@@ -354,8 +374,10 @@ def blink_curve(
     kind = {p.lower(): p for p in PROFILES}.get(str(profile).lower())
     if kind is None:
         raise ValueError(f"profile: unknown {profile!r}; choose one of {list(PROFILES)}")
-    if duration_frames is not None and not 3 <= int(duration_frames) <= 60:
-        raise ValueError(f"duration_frames: must be in 3..60, got {duration_frames}")
+    if duration_frames is not None:
+        if not 3 <= duration_frames <= 60:
+            raise ValueError(f"duration_frames: must be in 3..60, got {duration_frames}")
+        _intervals(duration_frames, factor)
     if not real:
         raise ValueError("exemplar: no recorded blinks to select exemplars from")
     chosen = exemplars(model, real, seed)
@@ -365,18 +387,18 @@ def blink_curve(
     if kind == "real":
         w = real[chosen.real[int(exemplar) - 1]]
         if duration_frames is not None:
-            n_hi = factor * (int(duration_frames) - 1)
+            n_hi = _intervals(duration_frames, factor)
             a = int(np.argmax(w))
             frac = a / (len(w) - 1)
-            n_c = factor * _apex_30(int(duration_frames), frac)
+            n_c = factor * _apex_30(duration_frames, frac)
             w = retime(w, a, n_c, n_hi - n_c)
         return normalise(w, amplitude)
     body, c, o = chosen.model[int(exemplar) - 1]
     if duration_frames is None:
         duration_frames = max(int(round((c + o) * 30.0 / model.fps)) + 1, 4)
-    n = int(duration_frames)
+    n = duration_frames
     apex30 = (n - 1) / 2 if kind in ("SL", "SL-ease") else _apex_30(n, c / (c + o))
-    n_hi = factor * (n - 1) + 1
+    n_hi = _intervals(n, factor) + 1
     apex_hi = factor * apex30
     if kind == "model":
         w = retime(body, model.closing_len, int(apex_hi), n_hi - 1 - int(apex_hi))

@@ -1,7 +1,8 @@
 """Build the clips a design names, incrementally, and write their manifest.
 
 A design lists its stimuli as :class:`ClipSpec` rows; :func:`build_clips` renders each one with the
-model named by ``make["model"]`` (see :data:`MODELS`), writes the clip, its curve CSV beside it
+model named by ``make["model"]`` through :func:`~.clip_file.render_clip` (the one function
+that writes clips, also used to render clips on demand), writes the clip, its curve CSV beside it
 (same stem, ``.csv``) and ``manifest.csv`` in ``out_dir``. ``make.model: external`` marks a video
 of your own (:data:`EXTERNAL`): it is checked and listed, never rendered or overwritten.
 
@@ -28,20 +29,20 @@ import hashlib
 import json
 import os
 import sys
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from functools import lru_cache
 from importlib import resources
 from pathlib import Path
 
-from perceptlab.stimuli.clip import Clip, check_keys, write_curve_csv
-from perceptlab.stimuli.placeholder import render_placeholder
-from perceptlab.stimuli.video import CODECS, encode
+from perceptlab.stimuli.clip import check_keys
+from perceptlab.stimuli.clip_file import EXTERNAL, curve_path, model_keys, models, render_clip
+from perceptlab.stimuli.video import CODECS
 from perceptlab.stimuli.workers import default_jobs, run_tasks
 
 FIXED_COLUMNS = ("stimulus", "file", "curve", "fps", "frames", "sha256", "spec_hash")
 
-Model = Callable[..., Clip]
+__all__ = ["EXTERNAL", "ClipSpec", "build_clips", "curve_path", "file_sha256", "render_clip"]
 
 
 @dataclass(frozen=True)
@@ -65,29 +66,6 @@ class ClipSpec:
     file: str
     levels: Mapping[str, str]
     make: Mapping[str, str | int | float]
-
-
-EXTERNAL = "external"
-"""``make.model: external``: the clip is a video of your own, already in ``out_dir``; the build
-checks it is there and records it in the manifest (frames counted, sha256), and never writes it."""
-
-
-def _external(*_args: object, **_kwargs: object) -> Clip:
-    raise AssertionError("external clips are not rendered")  # _render never calls it
-
-
-def _models() -> dict[str, Model]:
-    models: dict[str, Model] = {"placeholder": render_placeholder, EXTERNAL: _external}
-    from perceptlab.stimuli.render import MODELS
-
-    models.update(MODELS)
-    return models
-
-
-def _keys(model: str) -> set[str]:
-    from perceptlab.stimuli.render import KEYS
-
-    return KEYS.get(model, {"model"})
 
 
 @lru_cache(maxsize=1)
@@ -122,11 +100,6 @@ def file_sha256(path: Path) -> str:
     return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
-def curve_path(file: str) -> str:
-    """The curve CSV of clip ``file`` (same folder and stem)."""
-    return Path(file).with_suffix(".csv").as_posix()
-
-
 def _validate(specs: Sequence[ClipSpec], fps: int, width: int, height: int) -> list[str]:
     """Check specs and render parameters; return the factor names in first-seen order."""
     if fps < 1:
@@ -134,7 +107,7 @@ def _validate(specs: Sequence[ClipSpec], fps: int, width: int, height: int) -> l
     for name, value in (("width", width), ("height", height)):
         if value < 16 or value % 2:
             raise ValueError(f"{name}: must be even and >= 16, got {value}")
-    models = _models()
+    known = models()
     seen_ids: set[str] = set()
     seen_files: set[str] = set()
     factors: list[str] = []
@@ -151,11 +124,11 @@ def _validate(specs: Sequence[ClipSpec], fps: int, width: int, height: int) -> l
                 raise ValueError(f"{where}: file {spec.file!r} collides with another clip")
             seen_files.add(taken)
         model = str(spec.make.get("model", "placeholder"))
-        if model not in models:
+        if model not in known:
             raise ValueError(
-                f"{where}: unknown make key 'model' value {model!r}; choose one of {sorted(models)}"
+                f"{where}: unknown make key 'model' value {model!r}; choose one of {sorted(known)}"
             )
-        check_keys(spec.stimulus, spec.make, _keys(model))
+        check_keys(spec.stimulus, spec.make, model_keys(model))
         for factor in spec.levels:
             if factor in FIXED_COLUMNS:
                 raise ValueError(f"{where}: factor name {factor!r} clashes with a manifest column")
@@ -206,18 +179,16 @@ def _render(
 ) -> dict[str, str]:
     if spec.make.get("model") == EXTERNAL:
         return _record_external(spec, out_dir, digest)
-    model = _models()[str(spec.make.get("model", "placeholder"))]
-    clip = model(spec.stimulus, dict(spec.make), fps=fps, width=width, height=height)
-    target = out_dir / spec.file
-    encode(clip.frames, target, fps=fps)
-    write_curve_csv(out_dir / curve_path(spec.file), clip.curve, fps)
+    done = render_clip(
+        spec.make, out_dir / spec.file, fps=fps, width=width, height=height, stimulus=spec.stimulus
+    )
     return {
         "stimulus": spec.stimulus,
         "file": spec.file,
         "curve": curve_path(spec.file),
         "fps": str(fps),
-        "frames": str(len(clip.frames)),
-        "sha256": file_sha256(target),
+        "frames": str(done.frames),
+        "sha256": done.sha256,
         "spec_hash": digest,
     }
 

@@ -1,9 +1,10 @@
-"""The placeholder model: a schematic eye region that blinks once, tinted by the stimulus id.
+"""The placeholder model: a schematic eye region that blinks once, tinted by its file's name.
 
 It exists so a design can be previewed before its real clips are decided: every clip is ~1.2 s
 (36 frames at 30 fps) with one 9-frame blink (closed at its 4th frame; nine frames is the most
 common blink at 30 fps, DESIGN.md "The thesis's models"), and its colours come from a hash of the
-stimulus id so clips are told apart at a glance.
+clip file's stem (``s1.mp4`` → ``"s1"``, given by :func:`~.clip_file.render_clip`), so clips are
+told apart at a glance and the bytes follow from the clip's path, not from the stimulus id.
 
 ``make`` keys: none besides ``model: placeholder`` (an empty ``make`` means the same).
 
@@ -46,9 +47,15 @@ def placeholder_blink(fps: int) -> np.ndarray:
 
 
 def render_placeholder(
-    stimulus: str, make: Mapping[str, object], *, fps: int, width: int, height: int
+    stimulus: str,
+    make: Mapping[str, object],
+    *,
+    fps: int,
+    width: int,
+    height: int,
+    tint: str | None = None,
 ) -> Clip:
-    """Render the placeholder clip of ``stimulus``.
+    """Render a placeholder clip tinted by ``tint`` (default: ``stimulus``).
 
     Raises
     ------
@@ -57,7 +64,9 @@ def render_placeholder(
     """
     check_keys(stimulus, make, allowed={"model"})
     blink = placeholder_blink(fps)
-    face = EyeRegion(tinted(character("photoreal"), stimulus), height, width)
+    face = EyeRegion(
+        tinted(character("photoreal"), stimulus if tint is None else tint), height, width
+    )
     cache: dict[float, np.ndarray] = {}
     frames = np.empty((len(blink), height, width, 3), dtype=np.uint8)
     for i, value in enumerate(blink):

@@ -8,7 +8,9 @@ H.264 MP4 or VP9 WebM with its curve CSV beside it.
 :class:`~perceptlab.stimuli.face.EyeRegion`)
     ``profile``        model | real | SL | AL | SL-ease | AL-ease (default model)
     ``duration_frames`` blink length N in frames at 30 fps, start and end keys inclusive
-                        (7, 9, 11, 13 in Ch2 Exp2); default: the exemplar's own
+                        (7, 9, 11, 13 in Ch2 Exp2), in steps of 0.1 (7.5: the opening
+                        phase takes the half frame, :mod:`~.blinks`); default: the
+                        exemplar's own
     ``amplitude``      FC (fully closed, default) | NC (naturally closed)
     ``blur``           blur (default) | none — 300 fps render, mean of 10 centred frames, or
                         every 10th frame
