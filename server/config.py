@@ -6,11 +6,12 @@ from functools import lru_cache
 from pathlib import Path
 from typing import Literal
 
-from pydantic import AliasChoices, Field
+from pydantic import AliasChoices, Field, field_validator
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
 # Tokens copied from examples and templates: never accepted in production.
 WEAK_TOKENS = {"changeme", "change-me-please", "change-me-in-production", "0123456789abcdef"}
+MAX_RENDER_WORKERS = 64
 
 
 class Settings(BaseSettings):
@@ -48,6 +49,21 @@ class Settings(BaseSettings):
     clip_base_url: str | None = Field(
         None, description="Serve clips from here (a CDN or bucket) as BASE/{slug}/{file}."
     )
+    render_workers: int = Field(
+        1,
+        description="Processes rendering clips on demand (adaptive designs); 0 turns rendering "
+        "off: only clips built beforehand with `perceptlab stimuli build` are served.",
+    )
+
+    @field_validator("render_workers")
+    @classmethod
+    def _render_workers(cls, value: int) -> int:
+        if not 0 <= value <= MAX_RENDER_WORKERS:
+            raise ValueError(
+                f"PERCEPTLAB_RENDER_WORKERS must be 0 (rendering off) or a number of worker "
+                f"processes up to {MAX_RENDER_WORKERS}, got {value}"
+            )
+        return value
 
     def check_production(self) -> None:
         """Refuse to serve participants in production with no admin token or a known one."""

@@ -88,7 +88,12 @@ def _terminated(*_: object) -> None:
     raise SystemExit(1)  # unwinds the clip being rendered, so it removes its partial file
 
 
-def _worker(conn: Connection, fn: Callable[..., Any], parent: int) -> None:
+def prepare_worker(parent: int) -> None:
+    """Set this process up as a render worker of process ``parent`` (see Notes).
+
+    numpy's BLAS runs on one thread, SIGINT is ignored, SIGTERM unwinds the clip being rendered
+    (so it removes its temporary files), and the process exits once ``parent`` is gone.
+    """
     from threadpoolctl import threadpool_limits
 
     # One worker per core: numpy's BLAS would start a thread per core in every worker, and
@@ -97,6 +102,10 @@ def _worker(conn: Connection, fn: Callable[..., Any], parent: int) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, _terminated)
     threading.Thread(target=_watch_parent, args=(parent,), daemon=True).start()
+
+
+def _worker(conn: Connection, fn: Callable[..., Any], parent: int) -> None:
+    prepare_worker(parent)
     while (message := conn.recv()) is not None:
         index, args = message
         try:

@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+from collections.abc import AsyncIterator
+from contextlib import asynccontextmanager
+
+import anyio.to_thread
 from fastapi import FastAPI
 from fastapi.staticfiles import StaticFiles
 from perceptlab.server.config import Settings, get_settings
@@ -13,8 +17,20 @@ from perceptlab.server.http.security import install_security
 from perceptlab.server.store.db import Database, make_engine
 from perceptlab.server.store.migrate import is_current
 from perceptlab.server.study.registry import Registry
+from perceptlab.server.study.rendering import Renderer
 
 from perceptlab import __version__
+
+
+@asynccontextmanager
+async def lifespan(app: FastAPI) -> AsyncIterator[None]:
+    """The design watcher runs and ``app.state.renderer`` renders clips while the app serves."""
+    app.state.renderer = Renderer(app.state.settings.render_workers)  # workers start on demand
+    try:
+        async with watching(app):
+            yield
+    finally:
+        await anyio.to_thread.run_sync(app.state.renderer.close)
 
 
 def create_app(settings: Settings | None = None) -> FastAPI:
@@ -30,7 +46,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     registry = Registry(db.sessions)
     registry.load_folder(settings.experiments_dir)
 
-    app = FastAPI(title="perceptlab", version=__version__, lifespan=watching)
+    app = FastAPI(title="perceptlab", version=__version__, lifespan=lifespan)
     app.state.settings, app.state.db, app.state.registry = settings, db, registry
     install_error_handlers(app)
     install_security(app, settings)
