@@ -252,6 +252,12 @@ class Renderer:
                 future.set_exception(value)
 
     @property
+    def queued(self) -> int:
+        """Clips waiting for a worker (not those being rendered)."""
+        with self._lock:
+            return len(self._needed) + len(self._prefetch)
+
+    @property
     def pids(self) -> list[int]:
         """The worker processes' ids (empty before they start)."""
         with self._lock:
@@ -370,6 +376,9 @@ class Renderer:
             log.warning("a clip render worker died between clips (%s)", status)
             self._respawn_at = time.monotonic() + RESPAWN_PAUSE_S
             return
+        path, pid = worker.job.path, worker.process.pid
+        for left in path.parent.glob(f".{path.stem}.{pid}-*"):  # its temporary files
+            left.unlink(missing_ok=True)
         message = (
             f"{worker.job.label}: the worker process rendering it died ({status}; out of "
             "memory?); the other clips go on"
