@@ -19,7 +19,10 @@ with, so an on-demand clip has the bytes the offline build gives the same ``make
 - **Workers** are started on the first clip to render (or by :meth:`Renderer.start`) from a
   fork server (spawned where there is none; never forked from the threaded server), each on one
   BLAS thread with a one-thread encoder, so N workers use N cores. A worker loads the blink
-  model when it starts (about 3 s here), so the first clip waits for that.
+  model when it starts (about 3 s here), so the first clip waits for that; the fork server
+  loads them once, so a worker replacing one that died starts in milliseconds. As with any
+  code starting processes, a script of your own must create a Renderer under
+  ``if __name__ == "__main__":`` (uvicorn and pytest do).
 - **A worker that dies** (killed, out of memory) fails the clip it was rendering with a
   :class:`RenderError` saying so; a new worker takes its place and the other clips go on.
 - ``workers=0`` (``PERCEPTLAB_RENDER_WORKERS=0``) turns rendering off: only clips already on
@@ -30,7 +33,6 @@ from __future__ import annotations
 
 import logging
 import multiprocessing
-import os
 import threading
 import time
 from collections import deque
@@ -41,6 +43,8 @@ from multiprocessing.connection import Connection, wait
 from pathlib import Path
 from typing import Any
 
+from perceptlab.server.study.render_worker import RenderError, serve
+
 log = logging.getLogger("perceptlab")
 
 QUEUE_LIMIT = 256  # waiting clips beyond which the oldest prefetch is dropped
@@ -48,36 +52,8 @@ RESPAWN_PAUSE_S = 1.0  # after a worker died between clips (it may die at start-
 SUFFIXES = (".mp4", ".webm")
 
 
-class RenderError(RuntimeError):
-    """A clip could not be rendered (bad make, encoder error, its worker died, renderer closed)."""
-
-
 class ClipMissing(FileNotFoundError):
     """Rendering is off and the clip is not on disk."""
-
-
-def _serve(conn: Connection) -> None:
-    """A worker: render each (path, make, fps, width, height, label) it is sent, reply."""
-    from perceptlab.stimuli.workers import prepare_worker
-
-    prepare_worker(os.getppid())  # the fork server or the server: gone when the server is
-    from perceptlab.stimuli.build import render_clip
-    from perceptlab.stimuli.recordings import blink_data
-
-    blink_data()  # the fitted blink model, once per worker rather than in the first clip's time
-    while (message := conn.recv()) is not None:
-        path, make, fps, width, height, label = message
-        try:
-            target = Path(path)
-            if target.is_file():  # another server process wrote it meanwhile
-                reply: tuple[bool, Any] = (True, False)
-            else:
-                render_clip(make, target, fps=fps, width=width, height=height, stimulus=label)
-                reply = (True, True)
-        except Exception as exc:  # sent back with the clip's name
-            text = str(exc) if repr(label) in str(exc) else f"{label}: {type(exc).__name__}: {exc}"
-            reply = (False, RenderError(text))
-        conn.send(reply)
 
 
 @dataclass(eq=False)
@@ -148,6 +124,7 @@ class Renderer:
         self._woken = False
         self._settle: list[tuple[Future[Path], bool | None, Any]] = []  # outside the lock
         self._closed = False
+        self._stopped_by = "the renderer closed first"
         self._thread: threading.Thread | None = None
         self._respawn_at = 0.0
 
@@ -214,7 +191,7 @@ class Renderer:
             )
         with self._lock:
             if self._closed:
-                return _done(error=RenderError(f"{file}: the renderer is closed"))
+                return _done(error=RenderError(f"{file}: {self._stopped_by}"))
             job = self._jobs.get(path)
             if job is None:
                 job = _Job(path, rel.as_posix(), (dict(make), fps, width, height), needed)
@@ -288,7 +265,7 @@ class Renderer:
         if ctx.get_start_method() == "forkserver":
             ctx.set_forkserver_preload(["perceptlab.server.study.render_preload"])
         mine, theirs = ctx.Pipe()
-        process = ctx.Process(target=_serve, args=(theirs,), name="perceptlab-render", daemon=True)
+        process = ctx.Process(target=serve, args=(theirs,), name="perceptlab-render", daemon=True)
         process.start()
         theirs.close()
         return _Worker(process, mine)
@@ -297,8 +274,9 @@ class Renderer:
         try:
             while self._step():
                 pass
-        except Exception:  # never expected; fail what waits rather than hang it
+        except Exception as exc:  # e.g. no worker could start: fail what waits, never hang it
             log.exception("the clip renderer stopped")
+            self._stopped_by = f"the renderer stopped ({type(exc).__name__}: {exc})"
         finally:
             self._shut_down()
 
@@ -397,10 +375,10 @@ class Renderer:
             thread = self._thread
             if thread is not None:
                 self._wake()
-        if thread is not None:
-            thread.join()
-        else:
+        if thread is None:
             self._shut_down()
+        elif thread is not threading.current_thread():  # not from a future's callback
+            thread.join()
 
     def _shut_down(self) -> None:
         with self._lock:
@@ -415,7 +393,7 @@ class Renderer:
                     worker.process.terminate()
             for job in self._jobs.values():
                 self._settle.append(
-                    (job.future, False, RenderError(f"{job.label}: the renderer closed first"))
+                    (job.future, False, RenderError(f"{job.label}: {self._stopped_by}"))
                 )
             self._jobs.clear()
             self._needed.clear()
