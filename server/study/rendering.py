@@ -7,6 +7,8 @@ with, so an on-demand clip has the bytes the offline build gives the same ``make
 - ``ensure(...)`` gives a :class:`~concurrent.futures.Future` resolving to the clip's path once
   the file exists: at once if it is there, else when a worker has written it. ``prefetch(...)``
   asks for a clip that will be needed soon (the next trial's candidates) without waiting.
+  In async code: ``await asyncio.wait_for(asyncio.wrap_future(renderer.ensure(...)), 2.0)``;
+  a wait that times out cancels only that caller's future, never the render.
 - **One render per file.** Requests for a file already queued or being rendered share that
   work (each caller gets its own future, so one caller's cancelled wait cancels nothing else).
   A file already on disk is never rendered again: the worker checks just before rendering.
