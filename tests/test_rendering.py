@@ -7,6 +7,7 @@ killed worker fails its clip and the pool goes on.
 
 from __future__ import annotations
 
+import asyncio
 import os
 import signal
 import subprocess
@@ -115,6 +116,22 @@ def test_a_cancelled_wait_leaves_the_render_to_the_others(tmp_path, renderer):
     patient = renderer.ensure(tmp_path, file, make, *_size())
     impatient.cancel()
     assert patient.result(timeout=120).is_file()
+
+
+def test_an_async_wait_that_times_out_leaves_the_render_going(tmp_path, renderer):
+    make = {"model": "blink", "profile": "AL-ease", "duration_frames": 11.5}
+    file = clip_file(make, CLIPS)
+
+    async def ask() -> Path:
+        with pytest.raises(asyncio.TimeoutError):
+            await asyncio.wait_for(
+                asyncio.wrap_future(renderer.ensure(tmp_path, file, make, *_size())), 0.001
+            )
+        return await asyncio.wrap_future(renderer.ensure(tmp_path, file, make, *_size()))
+
+    before = renderer.rendered
+    assert asyncio.run(ask()).is_file()
+    assert renderer.rendered - before == 1  # the second request joined the first one's render
 
 
 def test_needed_clips_go_first_and_old_prefetches_are_dropped(tmp_path):
