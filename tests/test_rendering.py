@@ -27,7 +27,7 @@ CLIPS = Clips(fps=30, width=128, height=96)
 MAKES = {
     "whole": {"model": "blink", "profile": "model", "duration_frames": 9},
     "half": {"model": "blink", "profile": "AL", "duration_frames": 7.5, "exemplar": 3},
-    "smile": {"model": "smile", "smile_type": "model", "sample": 2},
+    "smile": {"model": "smile", "smile_type": "model", "sample": 2, "lead_ms": 100, "tail_ms": 100},
 }
 DESIGN = f"""\
 slug: render-test
