@@ -214,3 +214,41 @@ def test_the_app_has_a_renderer_while_it_serves(tmp_path, sqlite_url, workers):
     closed = renderer.ensure(tmp_path, "late.mp4", {}, *_size())  # shut down with the app
     with pytest.raises(ClipMissing if workers == 0 else RenderError):
         closed.result(timeout=0)
+
+
+ADAPTIVE = """\
+slug: adaptive-render
+title: Adaptive render
+consent: Test consent.
+instructions: Choose.
+trial: choice
+adaptive:
+  procedures:
+    - name: model-up
+      method: staircase
+      parameter: duration_frames
+      grid: {from: 8, to: 9, step: 0.5}
+      alternatives:
+        - {name: shorter, offset: -1, make: {model: blink}}
+        - {name: longer, offset: 1, make: {model: blink}}
+      yes_when: shorter
+      start: 8
+      steps: [0.5]
+      stop: {trials: 2}
+clips: {dir: clips, fps: 30, width: 32, height: 32}
+"""
+
+
+def test_an_adaptive_design_starts_the_workers_with_the_app(tmp_path, sqlite_url):
+    from fastapi.testclient import TestClient
+    from perceptlab.server.http.app import create_app
+
+    (tmp_path / "experiments").mkdir()
+    (tmp_path / "experiments" / "adaptive.yaml").write_text(ADAPTIVE)
+    settings = Settings(database_url=sqlite_url, experiments_dir=tmp_path / "experiments")
+    with TestClient(create_app(settings)) as client:
+        assert client.app.state.registry.slugs() == ["adaptive-render"]
+        renderer, deadline = client.app.state.renderer, time.monotonic() + 60
+        while not renderer.pids and time.monotonic() < deadline:
+            time.sleep(0.05)  # started in the background: the app does not wait for them
+        assert len(renderer.pids) == 1

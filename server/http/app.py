@@ -25,7 +25,10 @@ from perceptlab import __version__
 @asynccontextmanager
 async def lifespan(app: FastAPI) -> AsyncIterator[None]:
     """The design watcher runs and ``app.state.renderer`` renders clips while the app serves."""
-    app.state.renderer = Renderer(app.state.settings.render_workers)  # workers start on demand
+    app.state.renderer = Renderer(app.state.settings.render_workers)
+    registry = app.state.registry
+    if any((s := registry.get(slug)) and s.design.adaptive for slug in registry.slugs()):
+        app.state.renderer.start()  # loading takes seconds: not in the first participant's wait
     try:
         async with watching(app):
             yield
