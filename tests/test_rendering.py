@@ -151,6 +151,23 @@ def test_needed_clips_go_first_and_old_prefetches_are_dropped(tmp_path):
         assert not (tmp_path / "old.mp4").exists()
 
 
+def test_a_prefetched_clip_someone_then_waits_for_goes_first(tmp_path):
+    makes = [{"model": "blink", "duration_frames": 4 + i / 10} for i in range(3)]
+    with Renderer(1) as pool:
+        busy = pool.ensure(tmp_path, "busy.mp4", makes[0], *_size())
+        while pool.queued:
+            time.sleep(0.01)
+        early = pool.prefetch(tmp_path, "early.mp4", makes[1], *_size())
+        late = pool.prefetch(tmp_path, "late.mp4", makes[2], *_size())
+        awaited = pool.ensure(tmp_path, "late.mp4", makes[2], *_size())
+        wait([busy, early, late, awaited], timeout=120)
+        assert late.result() == awaited.result()
+        assert (tmp_path / "late.mp4").stat().st_mtime_ns < (
+            tmp_path / "early.mp4"
+        ).stat().st_mtime_ns
+        assert pool.rendered == 3
+
+
 def test_rendering_off_names_the_file_and_the_build_command(tmp_path):
     assert Settings(render_workers=0).render_workers == 0
     with pytest.raises(ValueError, match="PERCEPTLAB_RENDER_WORKERS must be 0"):
