@@ -14,14 +14,28 @@ import asyncio
 import logging
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
+from pathlib import Path
 
 import anyio.to_thread
 from fastapi import FastAPI
+from perceptlab.server.design.adaptive import FOLDER as ADAPTIVE
 from perceptlab.server.study.registry import Registry
-from watchfiles import awatch
+from watchfiles import Change, DefaultFilter, awatch
 
 log = logging.getLogger("perceptlab")
 DEBOUNCE_MS = 300  # a clip build writes many files: one reload for the burst
+
+
+class DesignChanges(DefaultFilter):
+    """Changes that may change what is served: not the clips rendered on demand (under
+    `adaptive/`, each new one found by the clip library when asked for, without a reload, and
+    written while sessions run) nor the hidden temporary files a render writes first."""
+
+    def __call__(self, change: Change, path: str) -> bool:
+        parts = Path(path).parts
+        if ADAPTIVE in parts[:-1] or parts[-1].startswith("."):
+            return False
+        return super().__call__(change, path)
 
 
 async def watch(registry: Registry, stop: asyncio.Event) -> None:
@@ -31,7 +45,10 @@ async def watch(registry: Registry, stop: asyncio.Event) -> None:
         folders = await anyio.to_thread.run_sync(registry.watched)
         if not folders:
             return
-        async for _changes in awatch(*folders, stop_event=stop, debounce=DEBOUNCE_MS):
+        changes = awatch(
+            *folders, watch_filter=DesignChanges(), stop_event=stop, debounce=DEBOUNCE_MS
+        )
+        async for _changes in changes:
             try:
                 await anyio.to_thread.run_sync(registry.reload)
             except Exception:  # the database away for a moment: the next change tries again
