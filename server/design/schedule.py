@@ -1,21 +1,30 @@
 """The scheduler: a pure function from (design, seed, between levels) to the ordered trials.
 
 It touches no database and no clock, so the same seed always gives the same order: the seed is
-stored per participant and a resumed session is scheduled again identically.
+stored per participant and a resumed session is scheduled again identically. A choice design's
+trials are its pairs (`pairs.py`), each shown in both orders when counterbalanced.
 """
 
 from __future__ import annotations
 
 import itertools
 import random
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass
+from typing import Protocol
 
+from perceptlab.server.design.pairs import ORDERS, Pair, Shown, design_pairs, practice_pairs
 from perceptlab.server.design.schema import Design, Stimulus
 
 
 @dataclass(frozen=True)
 class PlannedTrial:
-    """One presentation of one stimulus. Block 0 holds the practice trials."""
+    """One presentation of one stimulus, or of a pair (a choice trial). Block 0 holds the
+    practice trials.
+
+    A choice trial's `stimulus` is its pair's id, its `levels` those both clips share, its
+    `alternatives` the two clips in design order (a, b) and `order` which was shown first.
+    """
 
     index: int
     block: int
@@ -23,9 +32,28 @@ class PlannedTrial:
     levels: dict[str, str]
     practice: bool
     catch: bool = False
+    alternatives: tuple[dict, dict] | None = None
+    order: str | None = None
 
     def to_dict(self) -> dict:
         return asdict(self)
+
+
+class AnyTrial(Protocol):
+    """A planned trial or a stored one (`store.models.Trial`)."""
+
+    stimulus: str
+    alternatives: Sequence[dict] | None
+    order: str | None
+
+
+def clip_files(trial: AnyTrial, files: dict[str, str]) -> list[str]:
+    """The clip files a trial plays, in the order shown: a choice trial's two alternatives
+    ("ba" puts b first), else its stimulus's file (`files` maps stimulus ids to files)."""
+    if trial.alternatives is None:
+        return [files[trial.stimulus]]
+    played = [alternative["file"] for alternative in trial.alternatives]
+    return played[::-1] if trial.order == "ba" else played
 
 
 def between_cells(design: Design) -> list[dict[str, str]]:
@@ -48,6 +76,8 @@ def schedule(
     """
     between = _checked_between(design, between or {})
     rng = random.Random(seed)
+    if design.trial == "choice":
+        return _choice_schedule(design, rng, between)
     # A practice clip with a level of a between factor is for that group only (e.g. each group
     # practises on its own character); one without is for everyone.
     practice = [
@@ -77,6 +107,72 @@ def schedule(
     return trials
 
 
+def _choice_schedule(
+    design: Design, rng: random.Random, between: dict[str, str]
+) -> list[PlannedTrial]:
+    """Practice pairs, then the blocks of the design's pairs, each shown in both orders
+    (`counterbalance`) or in one order drawn from the seed, `repetitions` times each. Catch
+    trials are not part of choice designs (the design checks refuse them)."""
+    if design.blocks.lists is not None:
+        raise ValueError("blocks.lists does not apply to pairs: group them with blocks.by")
+    practice = [p for p in practice_pairs(design) if _for_group(p, between, missing_ok=True)]
+    if design.practice.shuffle:
+        rng.shuffle(practice)
+    trials = [
+        _choice_trial(i, 0, shown, practice=True)
+        for i, shown in enumerate(_drawn_orders(practice, rng))
+    ]
+    mine = [pair for pair in design_pairs(design) if _for_group(pair, between)]
+    options = design.pairs
+    if options is None:  # adaptive procedures only: their trials are created as the session goes
+        return trials
+    if options.counterbalance:
+        shown = [Shown(pair, order) for pair in mine for order in ORDERS]
+    else:
+        shown = _drawn_orders(mine, rng)
+    shown = [item for item in shown for _ in range(options.repetitions)]
+    for number, group in enumerate(_block_sequence(design, shown, rng), start=1):
+        order = list(group)
+        if design.blocks.shuffle:
+            rng.shuffle(order)
+        offset = len(trials)
+        trials += [
+            _choice_trial(offset + i, number, item, practice=False) for i, item in enumerate(order)
+        ]
+    return trials
+
+
+def _drawn_orders(pairs: list[Pair], rng: random.Random) -> list[Shown]:
+    """Each pair in one order drawn from the seed, half of them "ab" and half "ba" (one more
+    of either when odd), so that the clip shown first is not mostly the design's `a`."""
+    orders = [ORDERS[i % 2] for i in range(len(pairs))]
+    rng.shuffle(orders)
+    return [Shown(pair, order) for pair, order in zip(pairs, orders, strict=True)]
+
+
+def _for_group(pair: Pair, between: dict[str, str], *, missing_ok: bool = False) -> bool:
+    """Whether both stimuli of the pair are for this between group (a practice clip without a
+    level of a between factor is for everyone)."""
+    return all(
+        s.levels.get(k, v if missing_ok else None) == v
+        for s in pair.stimuli
+        for k, v in between.items()
+    )
+
+
+def _choice_trial(index: int, block: int, shown: Shown, *, practice: bool) -> PlannedTrial:
+    pair = shown.pair
+    return PlannedTrial(
+        index,
+        block,
+        pair.id,
+        pair.levels,
+        practice,
+        alternatives=pair.alternatives(),
+        order=shown.order,
+    )
+
+
 def _trial(
     index: int, block: int, stimulus: Stimulus, *, practice: bool, catch: bool = False
 ) -> PlannedTrial:
@@ -96,7 +192,8 @@ def _checked_between(design: Design, between: dict[str, str]) -> dict[str, str]:
     return between
 
 
-def _groups(design: Design, stimuli: list[Stimulus]) -> list[list[Stimulus]]:
+def _groups(design: Design, stimuli: list) -> list[list]:
+    """The blocks' members (stimuli, or shown pairs: anything with `id` and `levels`)."""
     blocks = design.blocks
     if blocks.by is not None:
         factor = design.factor(blocks.by)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import secrets
 from dataclasses import dataclass, replace
 
-from perceptlab.server.design.schedule import PlannedTrial, schedule
+from perceptlab.server.design.schedule import PlannedTrial, clip_files, schedule
 from perceptlab.server.design.schema import Design
 from perceptlab.server.refusal import Refusal
 from perceptlab.server.store.models import (
@@ -183,6 +183,8 @@ def _create(
             levels=trial.levels,
             practice=trial.practice,
             catch=trial.catch,
+            alternatives=None if trial.alternatives is None else list(trial.alternatives),
+            order=trial.order,
         )
         for trial in planned
     )
@@ -211,10 +213,12 @@ def _first_of_browser(session: Session, experiment_id: int, browser_id: str) -> 
 
 
 def _playing_time(served: Served, planned: list[PlannedTrial]) -> float:
-    """Seconds the clips of these trials take to play once each (a clip of unknown length
-    counts 0): no session that plays them through completes sooner."""
+    """Seconds the clips of these trials take to play once each (both clips of a choice trial;
+    a clip of unknown length counts 0): no session that plays them through completes sooner."""
     files = {stimulus.id: stimulus.file for stimulus in served.design.every_stimulus}
-    return sum(served.clips.seconds(files[trial.stimulus]) or 0.0 for trial in planned)
+    return sum(
+        served.clips.seconds(file) or 0.0 for trial in planned for file in clip_files(trial, files)
+    )
 
 
 def answered_indices(session: Session, participant: Participant) -> list[int]:
@@ -245,14 +249,17 @@ def public_state(
     Clips come from the app (`/e/{slug}/clips/NAME`) unless `clip_base` names another place
     (`BASE/{slug}/NAME`, as `perceptlab clips publish` writes them); NAME is the clip's content
     hash (`clips.py`), never its file name. `clips` is None when the experiment is no longer
-    served (its clips are then not either).
+    served (its clips are then not either). A choice trial (fixed pair or adaptive) gives both
+    clips in the order shown (`clip_urls`); an adaptive clip not rendered yet is named
+    MISSING (the route waits for it before it answers).
     """
     base = f"{clip_base.rstrip('/')}/{design.slug}" if clip_base else f"/e/{design.slug}/clips"
     files = {stimulus.id: stimulus.file for stimulus in design.every_stimulus}
     trials = session.scalars(
         select(Trial).where(Trial.participant_id == participant.id).order_by(Trial.index)
     ).all()
-    used = {files[trial.stimulus] for trial in trials}
+    shown = {trial.index: clip_files(trial, files) for trial in trials}
+    used = {file for played in shown.values() for file in played}
     names = {file: clips.name(file) if clips else MISSING for file in used}
     answered = answered_indices(session, participant)
     done = set(answered)
@@ -265,7 +272,12 @@ def public_state(
                 index=trial.index,
                 block=trial.block,
                 practice=trial.practice,
-                clip_url=f"{base}/{names[files[trial.stimulus]]}",
+                clip_url=f"{base}/{names[shown[trial.index][0]]}",
+                clip_urls=(
+                    None
+                    if trial.alternatives is None
+                    else [f"{base}/{names[file]}" for file in shown[trial.index]]
+                ),
             )
             for trial in trials
         ],

@@ -17,7 +17,7 @@ from pathlib import Path
 from typing import Literal
 
 from perceptlab.server.design.loading import LoadedDesign
-from perceptlab.server.design.schedule import between_cells, schedule
+from perceptlab.server.design.schedule import between_cells, clip_files, schedule
 from perceptlab.server.design.schema import Design
 from perceptlab.server.store.models import Experiment, ExperimentVersion, Participant
 from perceptlab.server.study.prolific import AWAITING_REVIEW, DEVICES, URL_PARAMETERS
@@ -49,8 +49,9 @@ def estimate_minutes(
     design = loaded.design
     trials = max((schedule(design, 1, cell) for cell in between_cells(design)), key=len)
     files = {stimulus.id: stimulus.file for stimulus in design.every_stimulus}
-    durations = clip_seconds(loaded.clip_dir, {files[trial.stimulus] for trial in trials})
-    clips = [durations[files[trial.stimulus]] for trial in trials]
+    played = [clip_files(trial, files) for trial in trials]  # a choice trial plays two
+    durations = clip_seconds(loaded.clip_dir, {file for clips in played for file in clips})
+    clips = [sum(durations[file] for file in clips) for clips in played]
     seconds = overhead_minutes * 60 + sum(clips) + response_seconds * len(trials)
     minutes = max(1, math.ceil(seconds / 60 - 1e-9))
     how = (
