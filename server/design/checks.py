@@ -10,6 +10,7 @@ import itertools
 from collections import Counter
 from pathlib import Path
 
+from perceptlab.server.design.pair_checks import check_pairs
 from perceptlab.server.design.schema import Design, Stimulus
 from perceptlab.server.design.simulate_checks import check_simulate
 
@@ -23,7 +24,7 @@ def check_design(design: Design, clip_dir: Path | None) -> Found:
     found += _check_levels(design.practice.stimuli, design, ("practice", "stimuli"), required=False)
     found += _check_levels(design.catch_trials, design, ("catch_trials",), required=False)
     found += _check_blocks(design) + _check_between_cells(design) + _check_analysis(design)
-    found += check_simulate(design) + _check_scales(design)
+    found += check_simulate(design) + _check_scales(design) + check_pairs(design)
     found += [
         (("catch_trials", index, "answer"), f"catch trial '{catch.id}': answer is off the scale")
         for index, catch in enumerate(design.catch_trials)
