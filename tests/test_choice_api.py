@@ -3,11 +3,18 @@ two real clips per trial in the order shown, answers 1 or 2, refusals, and the e
 
 from __future__ import annotations
 
+import json
+
 import pytest
 from perceptlab.server.store.db import make_engine, make_sessionmaker
 from perceptlab.server.store.models import Participant, Response, Trial
+from perceptlab.server.study.export import describe, export_rows
+from perceptlab.server.study.export_choice import CHOICE
+from perceptlab.server.study.export_tables import trials_table
+from perceptlab.server.study.psychds import write_dataset
 from sqlalchemy import select
 from test_api import answer, count, start
+from test_psychds import psychds_problems
 
 SLUG = "choice-test"
 # server/study/responses.py checks a value against `design.scale`, which a choice design has
@@ -66,3 +73,112 @@ def test_a_choice_answer_other_than_1_or_2_is_refused_and_stores_nothing(client,
     assert reply.status_code == 422, reply.text
     assert "value" in reply.json()["detail"][0]["loc"]
     assert count(settings, Response) == 0
+
+
+def check_choice_rows(rows: list[dict], values: dict[int, int]) -> None:
+    """first/second follow order, chosen/unchosen follow the value, levels the compared factor."""
+    assert [row["trial"] for row in rows] == sorted(values)
+    for row in rows:
+        a, b = row["stimulus"].split("~")
+        assert row["trial_type"] == "choice"
+        assert (row["first"], row["second"]) == ((a, b) if row["order"] == "ab" else (b, a))
+        assert row["response"] == values[row["trial"]] and isinstance(row["response"], int)
+        shown = [row["first"], row["second"]]
+        assert row["chosen"] == shown[row["response"] - 1]
+        assert row["unchosen"] == shown[2 - row["response"]]
+        assert row["procedure"] is None and row["x"] is None and row["yes"] is None
+        if row["practice"]:  # practice stimuli have no level of the compared factor
+            assert row["chosen_level"] is None and row["unchosen_level"] is None
+        else:
+            assert row["chosen_level"] == row["chosen"].split("-")[0]
+            assert row["unchosen_level"] == row["unchosen"].split("-")[0]
+            assert row["profile"] is None  # the factor the pair compares: no shared level
+            assert row["duration"] == a.split("-")[1]
+
+
+def export(settings):
+    with make_sessionmaker(make_engine(settings.database_url))() as session:
+        return export_rows(session, SLUG)
+
+
+def test_stored_choices_export_first_second_chosen_by_order_and_value(client, settings):
+    """The export of choice responses as stored (a position, 1 or 2), whichever path saved
+    them."""
+    state = start(client, SLUG)
+    trials = stored_trials(settings, state["token"])
+    values = {trial.index: 1 + (trial.index * 7 % 3 == 0) for trial in trials}
+    with make_sessionmaker(make_engine(settings.database_url))() as session:
+        for trial in trials:
+            session.add(
+                Response(
+                    trial_id=trial.id,
+                    participant_id=trial.participant_id,
+                    idempotency_key=f"key-{trial.index:04d}",
+                    value=values[trial.index],
+                    rt_ms=700.0,
+                    plays=1,
+                )
+            )
+        session.commit()
+    columns, rows = export(settings)
+    index = columns.index("catch") + 1
+    assert columns[index : index + len(CHOICE)] == list(CHOICE)
+    assert columns[index + len(CHOICE) : columns.index("response")] == ["profile", "duration"]
+    assert set(describe(columns)) == set(columns)
+    check_choice_rows(rows, values)
+    assert {row["order"] for row in rows if not row["practice"]} == {"ab", "ba"}
+    assert {row["response"] for row in rows} == {1, 2}
+    with make_sessionmaker(make_engine(settings.database_url))() as session:
+        table = trials_table(session, SLUG)
+    shown = [(r["first"], r["second"], r["order"]) for r in table.rows]
+    assert shown == [(r["first"], r["second"], r["order"]) for r in rows]
+    assert "chosen" not in table.columns and table.columns["first"] == CHOICE["first"]
+
+
+@NEEDS_FIRST_SCALE
+def test_answers_1_or_2_are_saved_on_both_paths_and_exported_consistently(client, settings):
+    state = start(client, SLUG)
+    values = {}
+    for trial in state["trials"]:  # trial 0 by the checked path, the rest by the one statement
+        values[trial["index"]] = 2 if trial["index"] % 2 else 1
+        reply = answer(client, state, trial["index"], value=values[trial["index"]])
+        assert reply.status_code == 200, reply.text
+        assert reply.json()["value"] == values[trial["index"]]
+    done = client.post(f"/api/participants/{state['token']}/complete")
+    assert done.status_code == 200, done.text
+    _columns, rows = export(settings)
+    check_choice_rows(rows, values)
+
+
+@NEEDS_FIRST_SCALE
+@pytest.mark.parametrize("value", [3, 1.5, "1"])
+def test_a_known_participants_bad_choice_is_refused_too(client, settings, value):
+    state = start(client, SLUG)
+    assert answer(client, state, 0, value=1).status_code == 200  # now known: the fast path
+    reply = answer(client, state, 1, value=value)
+    assert reply.status_code == 422, reply.text
+    assert "value" in reply.json()["detail"][0]["loc"]
+    assert count(settings, Response) == 1
+
+
+def test_a_choice_designs_psych_ds_export_follows_its_rules(client, settings, tmp_path):
+    state = start(client, SLUG)
+    trials = stored_trials(settings, state["token"])
+    with make_sessionmaker(make_engine(settings.database_url))() as session:
+        session.add(
+            Response(
+                trial_id=trials[0].id,
+                participant_id=trials[0].participant_id,
+                idempotency_key="key-0",
+                value=2,
+                rt_ms=700.0,
+                plays=1,
+            )
+        )
+        session.commit()
+        write_dataset(session, SLUG, tmp_path)
+    assert psychds_problems(tmp_path) == []
+    meta = json.loads((tmp_path / "dataset_description.json").read_text())
+    variables = {v["name"]: v for v in meta["variableMeasured"]}
+    assert {"first", "chosen", "chosen_level", "order"} <= set(variables)
+    assert (variables["response"]["minValue"], variables["response"]["maxValue"]) == (1, 2)

@@ -47,13 +47,18 @@ class AnyTrial(Protocol):
     order: str | None
 
 
+def shown_alternatives(trial: AnyTrial) -> list[dict]:
+    """A choice trial's two alternatives in the order shown: "ba" puts b first."""
+    a, b = trial.alternatives
+    return [b, a] if trial.order == "ba" else [a, b]
+
+
 def clip_files(trial: AnyTrial, files: dict[str, str]) -> list[str]:
-    """The clip files a trial plays, in the order shown: a choice trial's two alternatives
-    ("ba" puts b first), else its stimulus's file (`files` maps stimulus ids to files)."""
+    """The clip files a trial plays, in the order shown: a choice trial's two alternatives,
+    else its stimulus's file (`files` maps stimulus ids to files)."""
     if trial.alternatives is None:
         return [files[trial.stimulus]]
-    played = [alternative["file"] for alternative in trial.alternatives]
-    return played[::-1] if trial.order == "ba" else played
+    return [alternative["file"] for alternative in shown_alternatives(trial)]
 
 
 def between_cells(design: Design) -> list[dict[str, str]]:

@@ -4,8 +4,9 @@ The columns, in order: the trial's (:data:`LEADING`), one per factor holding the
 then the response's own (:data:`~perceptlab.server.study.schemas.RECORDED`, declared once in
 :class:`~perceptlab.server.study.schemas.ResponseCreate`) and `received_at`, then the session's
 (:data:`SESSION`) and one per panel parameter of the experiment's recruitment (e.g.
-`PROLIFIC_PID`, `STUDY_ID`, `SESSION_ID`). :func:`column_docs` documents each column;
-``perceptlab export --columns`` prints them.
+`PROLIFIC_PID`, `STUDY_ID`, `SESSION_ID`). An experiment with choice trials has the columns of
+:data:`~perceptlab.server.study.export_choice.CHOICE` after the trial's. :func:`column_docs`
+documents each column; ``perceptlab export --columns`` prints them.
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ from perceptlab.server.store.models import (
     Trial,
 )
 from perceptlab.server.study.decisions import decisions_of
+from perceptlab.server.study.export_choice import CHOICE, ChoiceKeys, choice_values
 from perceptlab.server.study.panels import listed_params
 from perceptlab.server.study.schemas import RECORDED, ResponseCreate
 from sqlalchemy import select
@@ -76,9 +78,13 @@ def _scale_doc(name: str) -> str:
 
 
 def column_docs(
-    factors: list[str] = (), panel: list[str] = (), scales: list[str] = ()
+    factors: list[str] = (),
+    panel: list[str] = (),
+    scales: list[str] = (),
+    choice: bool = False,
 ) -> dict[str, str]:
-    """Each export column and what it holds, in the export's order."""
+    """Each export column and what it holds, in the export's order (`choice`: with the
+    columns of choice trials)."""
     recorded: dict[str, str] = {}
     for name in RECORDED:
         if name == SPREAD:
@@ -88,15 +94,18 @@ def column_docs(
             recorded[column] = ResponseCreate.model_fields[name].description or ""
     levels = {name: "the trial's level of this factor" for name in factors}
     params = {name: "the panel's URL parameter of this name" for name in panel}
-    return {**LEADING, **levels, **recorded, **RECEIVED, **SESSION, **params}
+    trial = {**LEADING, **(CHOICE if choice else {})}
+    return {**trial, **levels, **recorded, **RECEIVED, **SESSION, **params}
 
 
 def describe(columns: list[str]) -> dict[str, str]:
     """:func:`column_docs` for the columns of one export (with its factors, scales and panel
     names)."""
-    first, response, after = len(LEADING), columns.index("response"), columns.index(TRAILING[1])
+    choice = next(iter(CHOICE)) in columns
+    first = len(LEADING) + (len(CHOICE) if choice else 0)
+    response, after = columns.index("response"), columns.index(TRAILING[1])
     factors, scales = columns[first:response], columns[response + 1 : after]
-    return column_docs(factors, columns[after + len(TRAILING) - 1 :], scales)
+    return column_docs(factors, columns[after + len(TRAILING) - 1 :], scales, choice)
 
 
 def export_rows(
@@ -107,17 +116,21 @@ def export_rows(
     experiment = session.scalar(select(Experiment).where(Experiment.slug == slug))
     if experiment is None:
         raise ValueError(f"slug: no experiment '{slug}' in the database")
-    factors, panel, scales = _factor_and_panel_names(session, experiment.id)
+    factors, panel, scales, choice = _factor_and_panel_names(session, experiment.id)
     # The version's number and scale, not the whole stored design: one JSON decode per
-    # version rather than per row.
-    likert = {
-        version_id: (design["scale"] or design["scales"][0])["type"] == "likert"
-        for version_id, design in session.execute(
-            select(ExperimentVersion.id, ExperimentVersion.design).where(
-                ExperimentVersion.experiment_id == experiment.id
-            )
+    # version rather than per row. A choice is a position, 1 or 2: a Likert point.
+    likert: dict[int, bool] = {}
+    keys: dict[int, ChoiceKeys] = {}
+    for version_id, design in session.execute(
+        select(ExperimentVersion.id, ExperimentVersion.design).where(
+            ExperimentVersion.experiment_id == experiment.id
         )
-    }
+    ):
+        if design.get("trial") == "choice":
+            likert[version_id] = True
+            keys[version_id] = ChoiceKeys.of(Design.model_validate(design))
+        else:
+            likert[version_id] = (design["scale"] or design["scales"][0])["type"] == "likert"
     query = (
         select(Response, Trial, Participant, ExperimentVersion.id, ExperimentVersion.number)
         .join(Trial, Response.trial_id == Trial.id)
@@ -142,6 +155,8 @@ def export_rows(
             "stimulus": trial.stimulus,
             "catch": trial.catch,
         }
+        if choice:
+            row.update(choice_values(trial, response.value, keys.get(version_id, ChoiceKeys())))
         row.update({name: trial.levels.get(name) for name in factors})
         given = response.scales or {}
         row.update({name: given.get(name) for name in scales})
@@ -157,7 +172,8 @@ def export_rows(
         row.update(session_columns(participant, decisions.get(participant.id)))
         row.update({name: participant.panel.get(name) for name in panel})
         rows.append(row)
-    return [*LEADING, *factors, TRAILING[0], *scales, *TRAILING[1:], *panel], rows
+    trial_columns = [*LEADING, *(CHOICE if choice else [])]
+    return [*trial_columns, *factors, TRAILING[0], *scales, *TRAILING[1:], *panel], rows
 
 
 def session_columns(participant: Participant, decision: Decision | None = None) -> dict:
@@ -193,29 +209,34 @@ def latest_design(session: Session, slug: str) -> Design:
 
 def _factor_and_panel_names(
     session: Session, experiment_id: int
-) -> tuple[list[str], list[str], list[str]]:
+) -> tuple[list[str], list[str], list[str], bool]:
     """The factors, the panel parameters and the named scales of every version, newest first
-    (a scale's name is never a factor's: `checks.py`)."""
+    (a scale's name is never a factor's: `checks.py`), and whether any version has choice
+    trials."""
     factors: list[str] = []
     panel: list[str] = []
     scales: list[str] = []
-    designs = session.scalars(
-        select(ExperimentVersion.design)
-        .where(ExperimentVersion.experiment_id == experiment_id)
-        .order_by(ExperimentVersion.number.desc())
-    )
-    for data in designs:
-        design = Design.model_validate(data)
+    designs = [
+        Design.model_validate(data)
+        for data in session.scalars(
+            select(ExperimentVersion.design)
+            .where(ExperimentVersion.experiment_id == experiment_id)
+            .order_by(ExperimentVersion.number.desc())
+        )
+    ]
+    choice = any(design.trial == "choice" for design in designs)
+    taken = [*LEADING, *TRAILING, *(CHOICE if choice else [])]
+    for design in designs:
         for factor in design.factors:
-            if factor.name not in factors and factor.name not in [*LEADING, *TRAILING]:
+            if factor.name not in factors and factor.name not in taken:
                 factors.append(factor.name)
         for scale in design.scales or []:
-            if scale.name not in scales and scale.name not in [*LEADING, *TRAILING]:
+            if scale.name not in scales and scale.name not in taken:
                 scales.append(scale.name)
         for name in listed_params(design):
-            if name not in panel and name not in [*LEADING, *factors, *TRAILING]:
+            if name not in panel and name not in [*taken, *factors]:
                 panel.append(name)
-    return factors, panel, scales
+    return factors, panel, scales, choice
 
 
 def iso_utc(moment: datetime | None) -> str | None:

@@ -36,6 +36,7 @@ from perceptlab.server.study.export import (
     iso_utc,
     session_columns,
 )
+from perceptlab.server.study.export_choice import CHOICE, SHOWN, has_choice, shown_values
 from perceptlab.server.study.panels import listed_params
 from perceptlab.server.study.schemas import CalibrationCreate
 from sqlalchemy import select
@@ -220,10 +221,13 @@ ANSWERED = {"answered": "true when the trial has a stored response (in the respo
 
 
 def trials_table(session: Session, slug: str, include_pilot: bool = False) -> Table:
-    """Every scheduled trial of every participant, answered or not, in schedule order."""
+    """Every scheduled trial of every participant, answered or not, in schedule order (with
+    the alternatives shown, for choice trials)."""
     experiment, context = _experiment(session, slug, include_pilot)
-    factors = context.names(lambda d: [f.name for f in d.factors])
-    table = Table("trials", {**TRIAL, **{n: LEVEL_DOC for n in factors}, **ANSWERED})
+    choice = any(has_choice(design) for design in context.designs)
+    shown = {name: CHOICE[name] for name in SHOWN} if choice else {}
+    factors = [n for n in context.names(lambda d: [f.name for f in d.factors]) if n not in shown]
+    table = Table("trials", {**TRIAL, **shown, **{n: LEVEL_DOC for n in factors}, **ANSWERED})
     query = (
         select(Trial, Response.id)
         .join(Participant, Trial.participant_id == Participant.id)
@@ -241,6 +245,7 @@ def trials_table(session: Session, slug: str, include_pilot: bool = False) -> Ta
                 "practice": trial.practice,
                 "stimulus": trial.stimulus,
                 "catch": trial.catch,
+                **(shown_values(trial) if choice else {}),
                 **{name: trial.levels.get(name) for name in factors},
                 "answered": response_id is not None,
             }
