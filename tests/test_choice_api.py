@@ -8,9 +8,11 @@ import json
 import pytest
 from perceptlab.server.store.db import make_engine, make_sessionmaker
 from perceptlab.server.store.models import Participant, Response, Trial
+from perceptlab.server.study.clips import MISSING
 from perceptlab.server.study.export import describe, export_rows
 from perceptlab.server.study.export_choice import CHOICE
 from perceptlab.server.study.export_tables import trials_table
+from perceptlab.server.study.participants import public_state
 from perceptlab.server.study.psychds import write_dataset
 from sqlalchemy import select
 from test_api import answer, count, start
@@ -182,3 +184,49 @@ def test_a_choice_designs_psych_ds_export_follows_its_rules(client, settings, tm
     variables = {v["name"]: v for v in meta["variableMeasured"]}
     assert {"first", "chosen", "chosen_level", "order"} <= set(variables)
     assert (variables["response"]["minValue"], variables["response"]["maxValue"]) == (1, 2)
+
+
+def test_the_playing_time_counts_both_clips_of_each_trial(client, settings):
+    state = start(client, SLUG)
+    library = client.app.state.registry.get(SLUG).clips
+    trials = stored_trials(settings, state["token"])
+    both = sum(library.seconds(a["file"]) for trial in trials for a in trial.alternatives)
+    with make_sessionmaker(make_engine(settings.database_url))() as session:
+        participant = session.scalar(select(Participant).where(Participant.token == state["token"]))
+        assert participant.min_seconds == pytest.approx(both) and both > 0
+
+
+def test_an_adaptive_trial_whose_clip_is_not_rendered_yet_is_listed_without_failing(
+    client, settings
+):
+    """A trial created as the session goes names clips under adaptive/ that may not exist yet:
+    its URLs say `missing` (the route waits for them), and the page state is still given."""
+    state = start(client, SLUG)
+    [last] = stored_trials(settings, state["token"])[-1:]
+    alternatives = [
+        {"name": name, "file": f"adaptive/{name}0000000000000.mp4", "stimulus": None, "make": {}}
+        for name in ("shorter", "longer")
+    ]
+    with make_sessionmaker(make_engine(settings.database_url))() as session:
+        session.add(
+            Trial(
+                participant_id=last.participant_id,
+                index=last.index + 1,
+                block=last.block,
+                stimulus="model-up",
+                levels={},
+                practice=False,
+                alternatives=alternatives,
+                order="ba",
+                procedure="model-up",
+                x=9.5,
+            )
+        )
+        session.commit()
+        participant = session.scalar(select(Participant).where(Participant.token == state["token"]))
+        served = client.app.state.registry.get(SLUG)
+        public = public_state(session, participant, served.design, served.clips)
+    added = public.trials[-1]
+    assert added.index == last.index + 1
+    assert added.clip_urls == [f"/e/{SLUG}/clips/{MISSING}"] * 2 == [added.clip_url] * 2
+    assert all(MISSING not in url for trial in public.trials[:-1] for url in trial.clip_urls)

@@ -2,11 +2,15 @@
 
 from __future__ import annotations
 
+import subprocess
+import sys
 from collections import Counter
+from pathlib import Path
 
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from perceptlab.server.design.loading import load_design
 from perceptlab.server.design.pairs import design_pairs
 from perceptlab.server.design.schedule import clip_files, schedule
 from perceptlab.server.design.schema import Design
@@ -208,3 +212,28 @@ def test_rating_designs_keep_their_trials_plain():
     [trial] = schedule(design, 1)
     assert trial.alternatives is None and trial.order is None
     assert clip_files(trial, {"s": "s.mp4"}) == ["s.mp4"]
+
+
+def test_the_2afc_example_validates_and_asks_every_two_profiles_in_40_trials():
+    path = Path(__file__).resolve().parent.parent / "experiments" / "blink-profiles-2afc.yaml"
+    result = subprocess.run(
+        [sys.executable, "-m", "perceptlab", "validate", "--no-files", str(path)],
+        capture_output=True,
+        text=True,
+        check=False,
+        timeout=120,
+    )
+    assert result.returncode == 0, result.stderr
+    design = load_design(path, check_files=False).design
+    trials = schedule(design, 2026)
+    practice, main = trials[:1], trials[1:]
+    assert [t.stimulus for t in practice] == ["practice-model~practice-SL"]
+    assert len(main) == 40 and len({t.stimulus for t in main}) == 40
+    assert Counter(t.order for t in main) == {"ab": 20, "ba": 20}
+    compared = Counter(
+        tuple(sorted(a["stimulus"].rsplit("-", 2)[0] for a in t.alternatives)) for t in main
+    )
+    assert len(compared) == 10 and set(compared.values()) == {4}  # 2 durations x 2 exemplars
+    for trial in main:
+        a, b = (alternative["stimulus"].rsplit("-", 2) for alternative in trial.alternatives)
+        assert a[0] != b[0] and a[1:] == b[1:]  # profile differs; duration, exemplar shared
