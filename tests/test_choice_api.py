@@ -175,6 +175,8 @@ def test_a_choice_designs_psych_ds_export_follows_its_rules(client, settings, tm
     variables = {v["name"]: v for v in meta["variableMeasured"]}
     assert {"first", "chosen", "chosen_level", "order"} <= set(variables)
     assert (variables["response"]["minValue"], variables["response"]["maxValue"]) == (1, 2)
+    assert "two-alternative forced choice" in meta["keywords"]
+    assert meta["description"].startswith("Choices between two clips")
 
 
 def test_the_playing_time_counts_both_clips_of_each_trial(client, settings):

@@ -96,17 +96,20 @@ def _scale_range(scale: LikertScale | SliderScale) -> dict:
 
 
 def description(slug: str, design: Design, parts: list[Table], version: int) -> dict:
+    choice = design.trial == "choice"
+    what = "Choices between two clips" if choice else "Ratings"
+    keyword = "two-alternative forced choice" if choice else "perceptual rating"
     return {
         "@context": CONTEXT,
         "@type": "Dataset",
         "name": design.title,
         "description": design.description
-        or f"Ratings of the perceptlab experiment '{slug}', with every scheduled trial, "
+        or f"{what} of the perceptlab experiment '{slug}', with every scheduled trial, "
         "the participants and the page's events.",
         "identifier": slug,
         "version": str(version),
         "dateCreated": datetime.now(UTC).isoformat(timespec="seconds").replace("+00:00", "Z"),
-        "keywords": ["perceptual rating", "perceptlab", slug],
+        "keywords": [keyword, "perceptlab", slug],
         "variableMeasured": variables(design, parts),
     }
 
