@@ -4,6 +4,7 @@ answered, yes by the procedure's yes_when, levels by the compared factor."""
 from __future__ import annotations
 
 import pytest
+from perceptlab.server.design.pair_checks import EXPORT_COLUMNS
 from perceptlab.server.design.schema import Design
 from perceptlab.server.store.models import Trial
 from perceptlab.server.study.export import column_docs
@@ -115,3 +116,7 @@ def test_each_choice_column_is_documented_once_in_the_export_order():
     assert names[start + len(CHOICE)] == "profile"
     assert all(docs[name] for name in CHOICE)
     assert not set(CHOICE) & set(column_docs(["profile"]))  # a rating export has none
+
+
+def test_the_design_checks_know_the_choice_columns():
+    assert EXPORT_COLUMNS == tuple(CHOICE)

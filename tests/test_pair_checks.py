@@ -150,3 +150,9 @@ def test_practice_pairs_in_a_rating_design_are_refused(tmp_path):
     text = GOOD.replace("trial: choice\npairs:\n  compare: profile\n", "scale: {type: likert}\n")
     [problem] = problems_of(text, tmp_path)
     assert problem == "20:10: practice.pairs belongs to choice trials: add 'trial: choice'"
+
+
+def test_a_factor_named_as_a_choice_column_is_refused(tmp_path):
+    text = GOOD.replace("- name: duration", "- name: order").replace('duration: "', 'order: "')
+    [problem] = problems_of(text, tmp_path)
+    assert problem == "9:11: factor 'order': the name is an export column of choice trials"

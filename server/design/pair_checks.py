@@ -11,6 +11,10 @@ from perceptlab.server.design.schedule import between_cells
 from perceptlab.server.design.schema import Design
 
 Found = list[tuple[tuple, str]]
+# The export's columns of choice trials (`study/export_choice.py` documents them; a test keeps
+# the two lists equal): a factor of a choice design named so would have no column of its own.
+EXPORT_COLUMNS = ("trial_type", "first", "second", "chosen", "unchosen", "order", "procedure")
+EXPORT_COLUMNS += ("x", "yes", "chosen_level", "unchosen_level")
 
 
 def check_pairs(design: Design) -> Found:
@@ -21,6 +25,12 @@ def check_pairs(design: Design) -> Found:
             return [(("practice", "pairs"), message)]
         return []
     found = _check_practice(design)
+    found += [
+        (("factors", index, "name"), f"factor '{factor.name}': the name is an export column of "
+         "choice trials")
+        for index, factor in enumerate(design.factors)
+        if factor.name in EXPORT_COLUMNS
+    ]  # fmt: skip
     if design.catch_trials:
         message = (
             "catch trials are not part of choice designs (a choice has no instructed answer): "
