@@ -25,12 +25,10 @@ def check_pairs(design: Design) -> Found:
             return [(("practice", "pairs"), message)]
         return []
     found = _check_practice(design)
-    found += [
-        (("factors", index, "name"), f"factor '{factor.name}': the name is an export column of "
-         "choice trials")
-        for index, factor in enumerate(design.factors)
-        if factor.name in EXPORT_COLUMNS
-    ]  # fmt: skip
+    for index, factor in enumerate(design.factors):
+        if factor.name in EXPORT_COLUMNS:
+            message = f"factor '{factor.name}': the name is an export column of choice trials"
+            found.append((("factors", index, "name"), message))
     if design.catch_trials:
         message = (
             "catch trials are not part of choice designs (a choice has no instructed answer): "
