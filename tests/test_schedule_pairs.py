@@ -140,6 +140,18 @@ def test_one_order_per_pair_without_counterbalance_half_ab_half_ba(seed):
     assert Counter(t.order for t in trials) == {"ab": 6, "ba": 6}
 
 
+def test_an_odd_number_of_pairs_leaves_either_order_one_more():
+    ids = ["model-9-photoreal-1", "SL-9-photoreal-1", "AL-9-photoreal-1"]
+    pairs = [[ids[0], ids[1]], [ids[0], ids[2]], [ids[1], ids[2]]]
+    design = choice_design(pairs={"list": pairs, "counterbalance": False})
+    counts = {
+        tuple(sorted(Counter(t.order for t in main(design, seed)).values())) for seed in range(20)
+    }
+    assert counts == {(1, 2)}
+    more = {Counter(t.order for t in main(design, seed)).most_common(1)[0][0] for seed in range(20)}
+    assert more == {"ab", "ba"}
+
+
 def test_without_counterbalance_the_order_of_a_pair_varies_across_seeds():
     design = choice_design(pairs={"compare": "profile", "counterbalance": False})
     pair = "model-9-photoreal-1~SL-9-photoreal-1"

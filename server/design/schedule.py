@@ -148,9 +148,9 @@ def _choice_schedule(
 
 
 def _drawn_orders(pairs: list[Pair], rng: random.Random) -> list[Shown]:
-    """Each pair in one order drawn from the seed, half of them "ab" and half "ba" (one more
-    of either when odd), so that the clip shown first is not mostly the design's `a`."""
-    orders = [ORDERS[i % 2] for i in range(len(pairs))]
+    """Each pair in one order drawn from the seed, half of them "ab" and half "ba" (the odd
+    one out in either), so that the clip shown first is not mostly the design's `a`."""
+    orders = [*ORDERS] * (len(pairs) // 2) + [rng.choice(ORDERS)] * (len(pairs) % 2)
     rng.shuffle(orders)
     return [Shown(pair, order) for pair, order in zip(pairs, orders, strict=True)]
 
