@@ -423,7 +423,7 @@ def _schedule(args: argparse.Namespace) -> int:
         print(f"participant {participant['participant']} {participant['between']}")
         for trial in participant["trials"]:
             flag = " practice" if trial["practice"] else ""
-            order = f" {trial['order']}" if trial["order"] else ""  # a choice trial's
+            order = f" {trial['order']}" if trial.get("order") else ""  # a choice trial's
             print(
                 f"  {trial['index']:4d} block {trial['block']:2d} {trial['stimulus']}{order}{flag}"
             )

@@ -103,6 +103,7 @@ def test_the_alternatives_are_in_design_order_with_their_files():
     assert a == {"name": a["stimulus"], "file": f"{a['stimulus']}.mp4", "stimulus": a["stimulus"],
                  "make": None}  # fmt: skip
     assert trial.stimulus == f"{a['stimulus']}~{b['stimulus']}"
+    assert trial.to_dict()["alternatives"] == (a, b) and trial.to_dict()["order"] == trial.order
     files = {f"{s}": f"{s}.mp4" for s in (a["stimulus"], b["stimulus"])}
     assert clip_files(trial, files) == [f"{s}.mp4" for s in shown(trial)]
 
@@ -224,6 +225,7 @@ def test_rating_designs_keep_their_trials_plain():
     [trial] = schedule(design, 1)
     assert trial.alternatives is None and trial.order is None
     assert clip_files(trial, {"s": "s.mp4"}) == ["s.mp4"]
+    assert set(trial.to_dict()) == {"index", "block", "stimulus", "levels", "practice", "catch"}
 
 
 def test_the_2afc_example_validates_and_asks_every_two_profiles_in_40_trials():

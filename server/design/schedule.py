@@ -36,7 +36,11 @@ class PlannedTrial:
     order: str | None = None
 
     def to_dict(self) -> dict:
-        return asdict(self)
+        """The trial as JSON (`perceptlab schedule`): a rating trial without the choice keys."""
+        out = asdict(self)
+        if self.alternatives is None:
+            del out["alternatives"], out["order"]
+        return out
 
 
 class AnyTrial(Protocol):
