@@ -11,7 +11,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from perceptlab.server.design.loading import load_design
-from perceptlab.server.design.pairs import design_pairs
+from perceptlab.server.design.pairs import design_pairs, practice_count
 from perceptlab.server.design.schedule import clip_files, schedule
 from perceptlab.server.design.schema import Design
 
@@ -190,7 +190,9 @@ def test_practice_pairs_come_first_in_block_0():
                     {"id": "p3", "file": "p3.mp4"}],
         "pairs": [["p1", "p2"], ["p3", "p1"]],
     }  # fmt: skip
-    trials = schedule(choice_design(practice=practice), 5, PHOTOREAL)
+    design = choice_design(practice=practice)
+    assert practice_count(design) == 2  # pairs, not the 3 stimuli
+    trials = schedule(design, 5, PHOTOREAL)
     head = trials[:2]
     assert [t.stimulus for t in head] == ["p1~p2", "p3~p1"]
     assert all(t.practice and t.block == 0 for t in head)

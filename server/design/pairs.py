@@ -102,6 +102,14 @@ def practice_pairs(design: Design) -> list[Pair]:
     return _listed(design.practice.pairs or [], design.practice.stimuli)
 
 
+def practice_count(design: Design) -> int:
+    """How many practice trials the design has: its practice pairs in a choice design, its
+    practice stimuli in a rating design (what the page says before the first trial)."""
+    if design.trial == "choice":
+        return len(design.practice.pairs or [])
+    return len(design.practice.stimuli)
+
+
 def _listed(ids: list[tuple[str, str]], stimuli: list[Stimulus]) -> list[Pair]:
     by_id = {stimulus.id: stimulus for stimulus in stimuli}
     return [Pair(by_id[a], by_id[b]) for a, b in ids if a in by_id and b in by_id]
