@@ -12,6 +12,7 @@ from functools import cache
 from perceptlab.server.design.schema import Design, LikertScale, SliderScale
 from perceptlab.server.refusal import Refusal
 from perceptlab.server.store.models import Event, Participant, Response, Trial, utcnow
+from perceptlab.server.study.adaptive import Ahead, next_trial
 from perceptlab.server.study.completion import check_completion
 from perceptlab.server.study.panels import completion
 from perceptlab.server.study.participants import answered_indices, trial_count
@@ -30,6 +31,8 @@ from sqlalchemy.orm import Session, aliased
 
 # The participants this process has seen: token -> (design version id, number of trials).
 # Neither ever changes once a session has started, so every instance may keep its own copy.
+# Participants of adaptive designs are never in it: their trials are created as they answer,
+# each in the transaction storing the answer before it (`_save_adaptive`).
 _known: dict[str, tuple[int, int]] = {}
 _KNOWN_MAX = 100_000  # about 10 MB; emptied when full (a miss costs one slow-path save)
 
@@ -39,9 +42,11 @@ def save_response(
     token: str,
     design_of: Callable[[int, Session], Design],
     sent: ResponseCreate,
+    ahead: Ahead | None = None,
 ) -> ResponsePublic:
     """Store `sent` for the participant of `token`; return what is stored (also for a repeated
-    submit). `design_of(version_id, session)` gives the participant's own design.
+    submit). `design_of(version_id, session)` gives the participant's own design; `ahead` is
+    told the clips of an adaptive trial the answer created (`adaptive.Created`), once committed.
 
     On `connection` each statement is its own transaction (`Database.run_autocommit`), so the
     hot path of every session is one round trip. For a participant this process knows, the
@@ -74,7 +79,7 @@ def save_response(
                         duplicate=False,
                         next_index=_due(sent.trial_index + 1, total),
                     )
-        return _save_checked(session, token, design_of, sent)
+        return _save_checked(session, token, design_of, sent, ahead)
 
 
 @cache
@@ -116,6 +121,7 @@ def _save_checked(
     token: str,
     design_of: Callable[[int, Session], Design],
     sent: ResponseCreate,
+    ahead: Ahead | None = None,
 ) -> ResponsePublic:
     """The save with every check made in Python, each refusal saying what is wrong: the
     participant, the trial with any stored answer and the progress in one query, then the
@@ -132,7 +138,7 @@ def _save_checked(
         select(func.count()).select_from(trial).where(trial.participant_id == Participant.id)
     ).scalar_subquery()
     found = session.execute(
-        select(Participant, Trial.id, Response, answered, total)
+        select(Participant, Trial.id, Trial.procedure, Response, answered, total)
         .outerjoin(
             Trial, (Trial.participant_id == Participant.id) & (Trial.index == sent.trial_index)
         )
@@ -141,17 +147,19 @@ def _save_checked(
     ).first()
     if found is None:
         raise Refusal("not_found", "token", "no participant has this token")
-    participant, trial_id, stored, answered, total = found
-    if len(_known) >= _KNOWN_MAX:
-        _known.clear()
-    _known[token] = (participant.version_id, total)
+    participant, trial_id, procedure, stored, answered, total = found
+    design = design_of(participant.version_id, session)
+    if design.adaptive is None:
+        if len(_known) >= _KNOWN_MAX:
+            _known.clear()
+        _known[token] = (participant.version_id, total)
     if trial_id is None:
         raise Refusal(
             "not_found", "trial_index", f"this participant has no trial {sent.trial_index}"
         )
     if stored is not None:
         return _repeat(stored, sent, _due(answered, total))
-    _check(participant, design_of(participant.version_id, session), sent, _due(answered, total))
+    _check(participant, design, sent, _due(answered, total))
     row = {
         "trial_id": trial_id,
         "participant_id": participant.id,
@@ -159,14 +167,13 @@ def _save_checked(
         **{name: getattr(sent, name) for name in RECORDED},
         "received_at": utcnow(),
     }
+    if procedure is not None:
+        return _save_adaptive(session, participant, design, sent, row, ahead)
     try:  # a Core insert: no unit of work and no RETURNING, the row is all known here
         session.execute(insert(Response).values(**row))
         session.commit()
     except IntegrityError:  # a concurrent retry of the same trial won: answer with its row
-        session.rollback()
-        stored = session.scalar(select(Response).where(Response.trial_id == trial_id))
-        answered, total = session.execute(select(*_counts(participant))).one()
-        return _repeat(stored, sent, _due(answered, total))
+        return _concurrent_repeat(session, participant, sent, trial_id)
     # Only the due trial is ever stored, so one more is answered now.
     return ResponsePublic(
         trial_index=sent.trial_index,
@@ -175,6 +182,60 @@ def _save_checked(
         duplicate=False,
         next_index=_due(answered + 1, total),
     )
+
+
+def _save_adaptive(
+    session: Session,
+    participant: Participant,
+    design: Design,
+    sent: ResponseCreate,
+    row: dict,
+    ahead: Ahead | None,
+) -> ResponsePublic:
+    """Store the answer to an adaptive trial and create the trial it leads to (if a procedure
+    still runs) in one transaction: no answer is stored without its follow-up decided.
+
+    The answer's row goes first: a concurrent answer to the same trial then waits for this
+    transaction and fails on the trial's unique response, so one next trial is created; and
+    should two transactions still reach the same next index, the trials' unique
+    (participant, index) makes the second a repeat."""
+    connection = session.connection()
+    session.commit()  # ends the autocommit reads; the statements below are one transaction
+    if connection.in_transaction():
+        connection.commit()
+    connection.execution_options(isolation_level=connection.default_isolation_level)
+    try:
+        session.execute(insert(Response).values(**row))
+        index = session.scalar(
+            select(func.max(Trial.index)).where(Trial.participant_id == participant.id)
+        )
+        created = next_trial(session, participant, design, index + 1)
+        session.commit()
+    except IntegrityError:
+        return _concurrent_repeat(session, participant, sent, row["trial_id"])
+    if created is not None and ahead is not None:
+        ahead(design, created.clips, created.ahead)
+    return ResponsePublic(
+        trial_index=sent.trial_index,
+        value=sent.value,
+        received_at=row["received_at"],
+        duplicate=False,
+        next_index=created.trial.index if created is not None else None,
+    )
+
+
+def _concurrent_repeat(
+    session: Session, participant: Participant, sent: ResponseCreate, trial_id: int
+) -> ResponsePublic:
+    """The answer to a save that lost to a concurrent one: the row that one stored."""
+    session.rollback()
+    stored = session.scalar(select(Response).where(Response.trial_id == trial_id))
+    if stored is None:  # the other transaction failed too: nothing is stored, the page retries
+        raise Refusal(
+            "unavailable", "trial_index", "the answer was not stored: send it again", retry_after=1
+        )
+    answered, total = session.execute(select(*_counts(participant))).one()
+    return _repeat(stored, sent, _due(answered, total))
 
 
 def _check(participant: Participant, design: Design, sent: ResponseCreate, due: int | None) -> None:
