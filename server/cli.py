@@ -453,6 +453,7 @@ def _frame_size(text: str) -> tuple[int, int]:
 
 
 def _stimuli_build(args: argparse.Namespace) -> int:
+    from perceptlab.server.design.adaptive import grid_clips
     from perceptlab.stimuli.build import ClipSpec, build_clips
 
     for file in args.files:
@@ -460,7 +461,7 @@ def _stimuli_build(args: argparse.Namespace) -> int:
         design = loaded.design
         specs = [
             ClipSpec(stimulus=s.id, file=s.file, levels=dict(s.levels), make=dict(s.make))
-            for s in design.every_stimulus
+            for s in design.every_stimulus + grid_clips(design)  # the adaptive grid too
         ]
         if args.render:
             from perceptlab.stimuli.mesh_render import use_renderer

@@ -239,16 +239,37 @@ def start_clips(design: Design) -> list[ClipOrder]:
     ]
 
 
-def pending_clips(
-    session: Session, participant: Participant, design: Design
-) -> tuple[list[ClipOrder], list[ClipOrder]]:
-    """The clips of the participant's unanswered adaptive trial (none if there is none), and
-    those the trial after it may play."""
+@dataclass(frozen=True)
+class Pending:
+    """The participant's unanswered adaptive trial: its clips in the order shown, and those
+    the trial after it may play."""
+
+    index: int
+    shown: list[ClipOrder]
+    ahead: list[ClipOrder]
+
+
+def pending(session: Session, participant: Participant, design: Design) -> Pending | None:
+    """The participant's unanswered adaptive trial (None if there is none)."""
     state = progress(session, participant, design)
     trial = state.pending
     if trial is None:
-        return [], []
-    return trial_clips(trial), _ahead(state, state.tracks[trial.procedure], design)
+        return None
+    shown = trial_clips(trial)
+    if trial.order == "ba":
+        shown.reverse()
+    return Pending(trial.index, shown, _ahead(state, state.tracks[trial.procedure], design))
+
+
+def max_trials(session: Session, participant: Participant, design: Design) -> int:
+    """The most trials the session can have: its scheduled ones (practice, fixed pairs) and
+    every procedure's trial limit."""
+    scheduled = session.scalar(
+        select(func.count()).where(
+            Trial.participant_id == participant.id, Trial.procedure.is_(None)
+        )
+    )
+    return scheduled + design.adaptive.max_trials
 
 
 def trial_clips(trial: Trial) -> list[ClipOrder]:

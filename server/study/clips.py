@@ -14,7 +14,9 @@ hash rather than an HMAC of version and stimulus under a per-installation secret
   with no secret to keep and share. (Per-participant aliases would defeat caching.)
 
 Only the files a design names (stimuli, practice and catch trials, of every stored version) are
-served; the folder's ``manifest.csv``, the curve CSVs and any other file are not.
+served, and the grid of its adaptive procedures' clips (`design.adaptive.grid_clips`); the
+folder's ``manifest.csv``, the curve CSVs and any other file are not. An adaptive clip may be
+missing when the design is loaded: it is rendered when a session needs it.
 """
 
 from __future__ import annotations
@@ -28,6 +30,7 @@ from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
 
+from perceptlab.server.design.adaptive import FOLDER, grid_clips
 from perceptlab.server.design.schema import Design
 
 log = logging.getLogger("perceptlab")
@@ -66,8 +69,10 @@ class Clip:
 
 
 def design_files(design: Design) -> list[str]:
-    """Every clip file a design names: its stimuli, practice and catch trials."""
-    return sorted({stimulus.file for stimulus in design.every_stimulus})
+    """Every clip file a design names: its stimuli, practice and catch trials, and every clip
+    its adaptive procedures can ask for."""
+    named = design.every_stimulus + grid_clips(design)
+    return sorted({stimulus.file for stimulus in named})
 
 
 class ClipLibrary:
@@ -86,8 +91,17 @@ class ClipLibrary:
     def add(self, files: Iterable[str]) -> list[str]:
         """Serve these design files; return (and log) those missing on disk, not served."""
         missing = [file for file in files if self.current(file) is None]
+        adaptive = [file for file in missing if file.startswith(f"{FOLDER}/")]
         for file in missing:
-            log.warning("clip file not found, not served: %s", self.root / file)
+            if not file.startswith(f"{FOLDER}/"):
+                log.warning("clip file not found, not served: %s", self.root / file)
+        if adaptive:  # expected where clips are rendered on demand: one line, not one per clip
+            log.info(
+                "%d adaptive clip(s) not built yet in %s: rendered when needed "
+                "(with rendering off, `perceptlab stimuli build` builds them)",
+                len(adaptive),
+                self.root / FOLDER,
+            )
         return missing
 
     def name(self, file: str) -> str:

@@ -9,6 +9,8 @@
   refused its code, which is a claim to payment; no one who watched the clips is ever refused.
   On a link design (no payment; e.g. `perceptlab simulate`) it completes, and the export,
   `perceptlab codes` and the dashboard show its time beside the minimum.
+- **Adaptive procedures finish**: an adaptive session completes only once every procedure has
+  stopped (no next trial is due) and every trial created is answered.
 - **The quota caps completions**: a session whose cell already has its quota of completed
   sessions is told the panel's way to give the place back (`assignment.py`).
 """
@@ -18,6 +20,7 @@ from __future__ import annotations
 from perceptlab.server.design.schema import Design
 from perceptlab.server.refusal import Refusal
 from perceptlab.server.store.models import ExperimentVersion, Participant, utcnow
+from perceptlab.server.study.adaptive import progress
 from perceptlab.server.study.assignment import check_quota_at_completion, lock_experiment
 from sqlalchemy import select
 from sqlalchemy.orm import Session
@@ -38,6 +41,12 @@ def too_fast(participant: Participant) -> bool:
 def check_completion(session: Session, participant: Participant, design: Design) -> None:
     """Refuse an implausibly fast panel session, or one past its cell's quota. The quota check
     leaves the experiment's lock held: the caller marks the completion and commits."""
+    if design.adaptive is not None:
+        running = [track.procedure.name for track in progress(session, participant, design).running]
+        if running:
+            raise Refusal(
+                "conflict", "token", f"the adaptive procedure(s) {', '.join(running)} still run"
+            )
     if design.recruitment != "link" and not participant.pilot and too_fast(participant):
         elapsed = (utcnow() - participant.started_at).total_seconds()
         raise Refusal(

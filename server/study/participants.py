@@ -252,7 +252,8 @@ def public_state(
     trials = session.scalars(
         select(Trial).where(Trial.participant_id == participant.id).order_by(Trial.index)
     ).all()
-    used = {files[trial.stimulus] for trial in trials}
+    shown = {trial.index: _shown_files(trial, files) for trial in trials}
+    used = {file for played in shown.values() for file in played}
     names = {file: clips.name(file) if clips else MISSING for file in used}
     answered = answered_indices(session, participant)
     done = set(answered)
@@ -265,7 +266,12 @@ def public_state(
                 index=trial.index,
                 block=trial.block,
                 practice=trial.practice,
-                clip_url=f"{base}/{names[files[trial.stimulus]]}",
+                clip_url=f"{base}/{names[shown[trial.index][0]]}",
+                clip_urls=(
+                    None
+                    if trial.alternatives is None
+                    else [f"{base}/{names[file]}" for file in shown[trial.index]]
+                ),
             )
             for trial in trials
         ],
@@ -276,3 +282,11 @@ def public_state(
         calibration=participant.calibration,
         resume_secret=resume_secret,
     )
+
+
+def _shown_files(trial: Trial, files: dict[str, str]) -> list[str]:
+    """The files a trial plays, in the order shown (a choice trial's two)."""
+    if trial.alternatives is None:
+        return [files[trial.stimulus]]
+    shown = trial.alternatives if trial.order == "ab" else trial.alternatives[::-1]
+    return [alternative["file"] for alternative in shown]

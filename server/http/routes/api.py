@@ -15,6 +15,8 @@ from perceptlab.server.design.schema import Design
 from perceptlab.server.http.deps import AsParticipantDep, DbDep, RegistryDep, ServedDep, Token
 from perceptlab.server.http.page_config import PageConfig, page_config
 from perceptlab.server.store.models import Participant
+from perceptlab.server.study.adaptive import Pending, max_trials, pending
+from perceptlab.server.study.adaptive_clips import AdaptiveClips
 from perceptlab.server.study.clips import ClipLibrary
 from perceptlab.server.study.heartbeat import beat
 from perceptlab.server.study.installation import installation_secret
@@ -37,9 +39,15 @@ router = APIRouter(prefix="/api")
 
 
 @router.get("/e/{slug}/config", response_model=PageConfig)
-async def served_config(served: ServedDep) -> PageConfig:
+async def served_config(request: Request, served: ServedDep) -> PageConfig:
     """The page config of the version new participants start on (the one `/e/{slug}` embeds)."""
+    _adaptive_clips(request).order_start(served.design)  # a session may start soon
     return page_config(served.design, served.version_number)
+
+
+def _adaptive_clips(request: Request) -> AdaptiveClips:
+    state = request.app.state
+    return AdaptiveClips(getattr(state, "renderer", None), state.registry)
 
 
 @router.post("/e/{slug}/participants", response_model=ParticipantPublic)
@@ -56,7 +64,14 @@ async def start(
     # the proxies it trusts (`perceptlab serve --forwarded-allow-ips`).
     address = request.client.host if request.client else ""
     settings = request.app.state.settings
-    return await db.run(_start, settings, served, registry, body, address, user_agent[:512])
+    clips = _adaptive_clips(request)
+    clips.check_startable(served.design)
+    clips.order_start(served.design)
+    reply, design, due = await db.run(
+        _start, settings, served, registry, body, address, user_agent[:512]
+    )
+    await clips.ready(design, reply, due, retry=reply.resume_secret is None)
+    return reply
 
 
 def _start(
@@ -67,7 +82,7 @@ def _start(
     body: ParticipantCreate,
     address: str,
     user_agent: str,
-) -> ParticipantPublic:
+) -> tuple[ParticipantPublic, Design, Pending | None]:
     exempt = frozenset(settings.rate_limit_exempt)
     limit_starts(
         session, address, settings.session_starts_per_minute, settings.session_start_burst, exempt
@@ -77,15 +92,21 @@ def _start(
     participant, secret = start_or_resume(session, served, body, arrival)
     design = registry.design_of(participant.version_id, session)
     base = settings.clip_base_url
-    return public_state(session, participant, design, served.clips, base, resume_secret=secret)
+    reply = public_state(session, participant, design, served.clips, base, resume_secret=secret)
+    return reply, design, _adaptive(session, participant, design, reply)
 
 
 @router.get("/participants/{token}", response_model=ParticipantPublic)
 async def state(
     request: Request, token: Token, as_participant: AsParticipantDep
 ) -> ParticipantPublic:
+    """The session as stored; for an adaptive design the reply waits until the clips of the
+    trial due exist (`adaptive_clips.py`)."""
     clips_of = request.app.state.registry.clips
-    return await as_participant(token, _state, clips_of, request.app.state.settings.clip_base_url)
+    base = request.app.state.settings.clip_base_url
+    reply, design, due = await as_participant(token, _state, clips_of, base)
+    await _adaptive_clips(request).ready(design, reply, due)
+    return reply
 
 
 def _state(
@@ -94,8 +115,20 @@ def _state(
     design: Design,
     clips_of: Callable[[str], ClipLibrary | None],
     base: str | None,
-) -> ParticipantPublic:
-    return public_state(session, participant, design, clips_of(design.slug), base)
+) -> tuple[ParticipantPublic, Design, Pending | None]:
+    reply = public_state(session, participant, design, clips_of(design.slug), base)
+    return reply, design, _adaptive(session, participant, design, reply)
+
+
+def _adaptive(
+    session: Session, participant: Participant, design: Design, reply: ParticipantPublic
+) -> Pending | None:
+    """Mark an adaptive session's reply as such; its trial due, whose clips it waits for."""
+    if design.adaptive is None:
+        return None
+    reply.adaptive = True
+    reply.max_trials = max_trials(session, participant, design)
+    return pending(session, participant, design)
 
 
 @router.get("/participants/{token}/config", response_model=PageConfig)
@@ -111,11 +144,13 @@ def _own_config(_session: Session, participant: Participant, design: Design) -> 
 
 @router.post("/participants/{token}/responses", response_model=ResponsePublic)
 async def respond(
-    body: ResponseCreate, token: Token, db: DbDep, registry: RegistryDep
+    request: Request, body: ResponseCreate, token: Token, db: DbDep, registry: RegistryDep
 ) -> ResponsePublic:
-    """Store one rating; acknowledged only once committed. Repeating it returns the stored one."""
+    """Store one rating; acknowledged only once committed. Repeating it returns the stored one.
+    An answer to an adaptive trial creates the next one and has its clips rendered ahead."""
     # The hot path: the token's lookup is part of the one query that checks the trial.
-    return await db.run_autocommit(save_response, token, registry.design_of, body)
+    ahead = _adaptive_clips(request).order
+    return await db.run_autocommit(save_response, token, registry.design_of, body, ahead)
 
 
 @router.post("/participants/{token}/events", status_code=204)
