@@ -17,8 +17,8 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import pytest
-from perceptlab.analysis.quest import QuestPlus
-from perceptlab.analysis.staircase import Staircase
+from conftest import build_design_clips
+from perceptlab.analysis import QuestPlus, Staircase
 from perceptlab.server.store.db import make_engine
 from perceptlab.server.store.models import Participant, Response, Trial
 from sqlalchemy import func, select
@@ -297,3 +297,42 @@ def test_cycled_procedures_take_turns(sqlite_url, tmp_path, interleave):
     procedures = [trial.procedure for trial, _ in answered_trials(sqlite_url, state["token"])]
     both = min(procedures.count("model"), procedures.count("linear"))
     assert procedures[: 2 * both] == ["model", "linear"] * both
+
+
+RATING = """slug: rating
+title: Rating beside an adaptive design
+scale: {type: likert, points: 7}
+clips: {dir: clips-rating, fps: 30, width: 64, height: 48}
+stimuli:
+  - {id: s1, file: s1.mp4, make: {model: placeholder}}
+  - {id: s2, file: s2.mp4, make: {model: placeholder}}
+"""
+
+
+def test_rating_answers_after_adaptive_ones_on_the_same_connection_are_stored(
+    database_url, tmp_path
+):
+    """The adaptive save turns its pooled connection's autocommit off for its transaction: the
+    pool must give it back in autocommit, or the next one-statement save would be rolled back."""
+    folder = site(tmp_path, two_staircases(), RATING)
+    build_design_clips(folder / "rating.yaml")
+    with app_client(database_url, folder, render_workers=2, db_threads=1) as client:
+        token = start(client, "stairs", "a" * 20)["token"]
+        assert answer(client, token, 0, 1).status_code == 200
+        rating = client.post("/api/e/rating/participants", json={"client_id": "r" * 20}).json()
+        for index in (0, 1):  # the first through the checked path, the second the fast one
+            assert answer(client, rating["token"], index, 4).status_code == 200
+            assert answer(client, token, index + 1, 2).status_code == 200
+    with Session(make_engine(database_url)) as session:
+        assert session.scalar(select(func.count()).select_from(Response)) == 5
+
+
+def test_a_clip_another_server_process_rendered_is_served_here(sqlite_url, tmp_path):
+    folder = site(tmp_path, two_staircases())
+    with (
+        app_client(sqlite_url, folder, render_workers=0) as other,
+        app_client(sqlite_url, folder, render_workers=2) as renderer,
+    ):
+        state = start(renderer, "stairs", "b" * 20)
+        for url in state["trials"][0]["clip_urls"]:  # missing when `other` loaded the design
+            assert other.get(url).status_code == 200

@@ -16,6 +16,7 @@ from perceptlab.server.http.routes import admin, api, pages, people
 from perceptlab.server.http.security import install_security
 from perceptlab.server.store.db import Database, make_engine
 from perceptlab.server.store.migrate import is_current
+from perceptlab.server.study.adaptive_clips import AdaptiveClips
 from perceptlab.server.study.registry import Registry
 from perceptlab.server.study.rendering import Renderer
 
@@ -26,6 +27,7 @@ from perceptlab import __version__
 async def lifespan(app: FastAPI) -> AsyncIterator[None]:
     """The design watcher runs and ``app.state.renderer`` renders clips while the app serves."""
     app.state.renderer = Renderer(app.state.settings.render_workers)  # workers start on demand
+    AdaptiveClips(app.state.renderer, app.state.registry).order_starts()  # first trials ready
     try:
         async with watching(app):
             yield

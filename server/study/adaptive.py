@@ -16,8 +16,7 @@ import random
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from perceptlab.analysis.quest import QuestPlus
-from perceptlab.analysis.staircase import Staircase
+from perceptlab.analysis import QuestPlus, Staircase
 from perceptlab.server.design.adaptive import alternative_make, clip_file
 from perceptlab.server.design.choice import Procedure
 from perceptlab.server.design.schema import Design

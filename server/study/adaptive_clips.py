@@ -68,6 +68,13 @@ class AdaptiveClips:
             for clip in start_clips(design):
                 self._request(design, clip, needed=False)
 
+    def order_starts(self) -> None:
+        """Render ahead the first trials of every design served (at the app's start)."""
+        for slug in self.registry.slugs():
+            served = self.registry.get(slug)
+            if served is not None:
+                self.order_start(served.design)
+
     def check_startable(self, design: Design) -> None:
         """Refuse a new session of an adaptive design that could not be served its clips:
         rendering is off and the design's grid of clips is not built."""

@@ -87,11 +87,16 @@ class ClipLibrary:
         self._by_file: dict[str, Clip] = {}
         self._by_name: dict[str, Clip] = {}
         self._lock = threading.Lock()
+        # Adaptive clips missing when added: another server process may render one, whose
+        # name a page then asks this one for (`find`).
+        self._later: set[str] = set()
 
     def add(self, files: Iterable[str]) -> list[str]:
         """Serve these design files; return (and log) those missing on disk, not served."""
         missing = [file for file in files if self.current(file) is None]
         adaptive = [file for file in missing if file.startswith(f"{FOLDER}/")]
+        with self._lock:
+            self._later.update(adaptive)
         for file in missing:
             if not file.startswith(f"{FOLDER}/"):
                 log.warning("clip file not found, not served: %s", self.root / file)
@@ -112,10 +117,22 @@ class ClipLibrary:
     def find(self, name: str) -> Clip | None:
         """The clip published as `name`, if a design names it and its content still has it."""
         known = self._by_name.get(name)
+        if known is None and self._later:
+            self._catch_up()
+            known = self._by_name.get(name)
         if known is None:
             return None
         clip = self.current(known.file)
         return clip if clip is not None and clip.name == name else None
+
+    def _catch_up(self) -> None:
+        """Name the adaptive clips rendered since they were added (here or by another
+        process); each is hashed once, when it first appears."""
+        with self._lock:
+            later = list(self._later)
+        appeared = [file for file in later if self.current(file) is not None]
+        with self._lock:
+            self._later.difference_update(appeared)
 
     def seconds(self, file: str) -> float | None:
         clip = self.current(file)
