@@ -19,6 +19,8 @@ from pathlib import Path
 import pytest
 from conftest import build_design_clips
 from perceptlab.analysis import QuestPlus, Staircase
+from perceptlab.server.design.adaptive import alternative_make, clip_file
+from perceptlab.server.design.loading import load_design
 from perceptlab.server.store.db import make_engine
 from perceptlab.server.store.models import Participant, Response, Trial
 from sqlalchemy import func, select
@@ -160,7 +162,7 @@ def answer(client, token: str, index: int, value: int, key: str | None = None):
     return client.post(f"/api/participants/{token}/responses", json=body)
 
 
-def run_session(client, database_url: str, slug: str, seed: int) -> dict:
+def run_session(client, database_url: str, slug: str, seed: int, most: int = 18) -> dict:
     """Start a session and answer it to its end as the simulated observer; the final state."""
     says_yes = observer(seed)
     state = start(client, slug, uuid.uuid4().hex)
@@ -179,7 +181,7 @@ def run_session(client, database_url: str, slug: str, seed: int) -> dict:
         following = saved.json()["next_index"]
         state = state_of(client, token)
         assert state["next_index"] == following
-        assert state["max_trials"] == 18 or state["max_trials"] == 8
+        assert state["max_trials"] == most  # every procedure's stop.trials
     done = client.post(f"/api/participants/{token}/complete")
     assert done.status_code == 200, done.text
     return state_of(client, token)
@@ -246,7 +248,7 @@ def test_a_repeated_answer_and_twenty_concurrent_ones_create_one_next_trial(data
 def test_a_quest_session_runs_to_its_end(database_url, tmp_path):
     folder = site(tmp_path, one_quest())
     with app_client(database_url, folder, render_workers=2) as client:
-        state = run_session(client, database_url, "quest", seed=3)
+        state = run_session(client, database_url, "quest", seed=3, most=8)
     rows = answered_trials(database_url, state["token"])
     assert len(rows) == 8
     quest = QuestPlus(
@@ -336,3 +338,45 @@ def test_a_clip_another_server_process_rendered_is_served_here(sqlite_url, tmp_p
         state = start(renderer, "stairs", "b" * 20)
         for url in state["trials"][0]["clip_urls"]:  # missing when `other` loaded the design
             assert other.get(url).status_code == 200
+
+
+def test_the_clips_the_next_trial_may_play_are_rendered_before_it_is_asked_for(
+    sqlite_url, tmp_path
+):
+    folder = site(tmp_path, two_staircases())
+    design = load_design(folder / "stairs.yaml", check_files=False).design
+    procedures = {procedure.name: procedure for procedure in design.adaptive.procedures}
+    clips = folder / "clips-stairs"
+    with app_client(sqlite_url, folder, render_workers=2) as client:
+        token = start(client, "stairs", "p" * 20)["token"]
+        for index in range(3):
+            assert answer(client, token, index, 1 + index % 2).status_code == 200
+        # Trial 3 is created, not asked for: its clips, and those of every trial that can
+        # follow it, are rendered ahead all the same.
+        rows = answered_trials(sqlite_url, token)
+        due = rows[-1][0]
+        expected = []
+        for name, procedure in procedures.items():
+            stair = Staircase(
+                grid=range(7, 14),
+                up=1,
+                steps=[2, 1],
+                stop_reversals=4,
+                stop_trials=9,
+                start=procedure.start,
+                down=procedure.down,
+            )
+            for trial, value in rows[:-1]:
+                if trial.procedure == name:
+                    chosen = trial.alternatives[0 if (value == 1) == (trial.order == "ab") else 1]
+                    stair.update(chosen["name"] == "shorter")
+            values = [stair.value] + (list(stair.candidates) if name == due.procedure else [])
+            for x in values:
+                for alternative in procedure.alternatives:
+                    make = alternative_make(procedure, alternative, x)
+                    expected.append(clips / clip_file(make, design.clips))
+        assert len(expected) >= 6
+        deadline = time.monotonic() + 20
+        while not all(path.is_file() for path in expected) and time.monotonic() < deadline:
+            time.sleep(0.1)
+        assert [path for path in expected if not path.is_file()] == []
