@@ -23,6 +23,7 @@ from perceptlab.server.design.adaptive import alternative_make, clip_file
 from perceptlab.server.design.loading import load_design
 from perceptlab.server.store.db import make_engine
 from perceptlab.server.store.models import Participant, Response, Trial
+from perceptlab.server.study.export import export_rows
 from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 from taking_part import app_client
@@ -69,6 +70,7 @@ title: Adaptive test
 trial: choice
 choice: {{question: "Which blink looked more natural?"}}
 clips: {{dir: clips-{slug}, fps: 30, width: 64, height: 48}}
+factors: [{{name: profile, levels: [model, SL]}}]
 adaptive:
   interleave: {interleave}
   procedures:"""
@@ -145,6 +147,12 @@ def answered_trials(database_url: str, token: str) -> list[tuple[Trial, float]]:
         ).all()
 
 
+def exported(database_url: str, slug: str) -> list[dict]:
+    """The export's rows (one per answer), as `perceptlab export` writes them."""
+    with Session(make_engine(database_url)) as session:
+        return export_rows(session, slug)[1]
+
+
 def position(trial: Trial, name: str) -> int:
     """The position (1 first, 2 second) the alternative `name` was shown at."""
     shown = trial.alternatives if trial.order == "ab" else trial.alternatives[::-1]
@@ -191,29 +199,25 @@ def test_two_interleaved_staircases_follow_their_rule_to_the_end(database_url, t
     folder = site(tmp_path, two_staircases())
     with app_client(database_url, folder, render_workers=2) as client:
         state = run_session(client, database_url, "stairs", seed=7)
-    rows = answered_trials(database_url, state["token"])
-    assert rows and all(value is not None for _, value in rows)
-    by_procedure: dict[str, list[tuple[Trial, float]]] = {"model": [], "linear": []}
-    for trial, value in rows:
-        by_procedure[trial.procedure].append((trial, value))
-    assert all(by_procedure.values())  # both ran, interleaved
-    params = {
-        "model": dict(start=8, down=1),
-        "linear": dict(start=12, down=2),
-    }
-    for name, trials in by_procedure.items():
-        stair = Staircase(
-            grid=range(7, 14), up=1, steps=[2, 1], stop_reversals=4, stop_trials=9, **params[name]
-        )
-        for trial, value in trials:
-            assert trial.x == stair.value  # the server's x is the staircase's next value
-            chosen = trial.alternatives[0 if (value == 1) == (trial.order == "ab") else 1]
-            stair.update(chosen["name"] == "shorter")
-            assert trial.levels == {"profile": "model" if name == "model" else "SL"}
-        assert stair.value is None  # and it ran until it stopped
-        orders = [trial.order for trial, _ in trials]
-        assert abs(orders.count("ab") - orders.count("ba")) <= 1  # order balanced
     assert state["completed"] is True
+    rows = exported(database_url, "stairs")
+    assert len(rows) == len(state["trials"])
+    params = {"model": dict(start=8, down=1, profile="model"), "linear": dict(start=12, down=2)}
+    params["linear"]["profile"] = "SL"
+    for name, settings in params.items():
+        mine = [row for row in rows if row["procedure"] == name]
+        assert mine  # both ran, interleaved
+        assert {row["profile"] for row in mine} == {settings.pop("profile")}
+        stair = Staircase(
+            grid=range(7, 14), up=1, steps=[2, 1], stop_reversals=4, stop_trials=9, **settings
+        )
+        for row in mine:
+            assert row["x"] == stair.value  # the server's x is the staircase's next value
+            assert row["yes"] == int(row["chosen"] == "shorter")
+            stair.update(row["yes"] == 1)
+        assert stair.value is None  # and it ran until it stopped
+        orders = [row["order"] for row in mine]
+        assert abs(orders.count("ab") - orders.count("ba")) <= 1  # order balanced
 
 
 def test_a_repeated_answer_and_twenty_concurrent_ones_create_one_next_trial(database_url, tmp_path):
@@ -248,8 +252,8 @@ def test_a_repeated_answer_and_twenty_concurrent_ones_create_one_next_trial(data
 def test_a_quest_session_runs_to_its_end(database_url, tmp_path):
     folder = site(tmp_path, one_quest())
     with app_client(database_url, folder, render_workers=2) as client:
-        state = run_session(client, database_url, "quest", seed=3, most=8)
-    rows = answered_trials(database_url, state["token"])
+        run_session(client, database_url, "quest", seed=3, most=8)
+    rows = exported(database_url, "quest")
     assert len(rows) == 8
     quest = QuestPlus(
         grid=range(7, 14),
@@ -259,10 +263,9 @@ def test_a_quest_session_runs_to_its_end(database_url, tmp_path):
         lapse=0.02,
         stop_trials=8,
     )
-    for trial, value in rows:
-        assert trial.x == quest.value
-        chosen = trial.alternatives[0 if (value == 1) == (trial.order == "ab") else 1]
-        quest.update(trial.x, chosen["name"] == "shorter")
+    for row in rows:
+        assert row["x"] == quest.value  # the server's x is QUEST+'s next value
+        quest.update(row["x"], row["yes"] == 1)
     assert quest.value is None
 
 

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 from perceptlab.analysis import QuestPlus, Staircase
 from perceptlab.server.design.adaptive import alternative_make, clip_file
 from perceptlab.server.design.choice import Procedure
+from perceptlab.server.design.schedule import shown_alternatives
 from perceptlab.server.design.schema import Design
 from perceptlab.server.store.models import Participant, Response, Trial
 from sqlalchemy import func, select
@@ -105,9 +106,7 @@ def method_of(procedure: Procedure) -> Staircase | QuestPlus:
 
 def chosen_alternative(trial: Trial, value: float) -> str:
     """The name of the alternative chosen by answering `value` (1: the one shown first)."""
-    a, b = trial.alternatives
-    first, second = (a, b) if trial.order == "ab" else (b, a)
-    return (first if int(value) == 1 else second)["name"]
+    return shown_alternatives(trial)[int(value) - 1]["name"]
 
 
 def is_yes(procedure: Procedure, trial: Trial, value: float) -> bool:
@@ -254,9 +253,7 @@ def pending(session: Session, participant: Participant, design: Design) -> Pendi
     trial = state.pending
     if trial is None:
         return None
-    shown = trial_clips(trial)
-    if trial.order == "ba":
-        shown.reverse()
+    shown = [ClipOrder(a["file"], a["make"]) for a in shown_alternatives(trial)]
     return Pending(trial.index, shown, _ahead(state, state.tracks[trial.procedure], design))
 
 
