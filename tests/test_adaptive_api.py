@@ -170,10 +170,13 @@ def answer(client, token: str, index: int, value: int, key: str | None = None):
     return client.post(f"/api/participants/{token}/responses", json=body)
 
 
-def run_session(client, database_url: str, slug: str, seed: int, most: int = 18) -> dict:
-    """Start a session and answer it to its end as the simulated observer; the final state."""
+def run_session(
+    client, database_url: str, slug: str, seed: int, most: int = 18, browser: str | None = None
+) -> dict:
+    """Start (or resume) a session and answer it to its end as the simulated observer; the
+    final state."""
     says_yes = observer(seed)
-    state = start(client, slug, uuid.uuid4().hex)
+    state = start(client, slug, browser or uuid.uuid4().hex)
     token = state["token"]
     assert state["adaptive"] is True
     while state["next_index"] is not None:
@@ -383,3 +386,40 @@ def test_the_clips_the_next_trial_may_play_are_rendered_before_it_is_asked_for(
         while not all(path.is_file() for path in expected) and time.monotonic() < deadline:
             time.sleep(0.1)
         assert [path for path in expected if not path.is_file()] == []
+
+
+MIXED = """slug: mixed
+title: Fixed pairs, then a staircase
+trial: choice
+choice: {question: "Which blink looked more natural?"}
+clips: {dir: clips-mixed, fps: 30, width: 64, height: 48}
+factors: [{name: profile, levels: [model, SL]}]
+stimuli:
+  - {id: m, file: m.mp4, levels: {profile: model}, make: {model: placeholder}}
+  - {id: s, file: s.mp4, levels: {profile: SL}, make: {model: placeholder}}
+practice:
+  stimuli:
+    - {id: pa, file: pa.mp4, make: {model: placeholder}}
+    - {id: pb, file: pb.mp4, make: {model: placeholder}}
+  pairs: [[pa, pb]]
+pairs: {compare: profile, counterbalance: true}
+adaptive:
+  procedures:""" + STAIRCASE.format(name="model", profile="model", start=8, down=1)
+
+
+def test_a_staircase_after_practice_and_fixed_pairs(database_url, tmp_path):
+    folder = site(tmp_path, MIXED)
+    build_design_clips(folder / "mixed.yaml")
+    with app_client(database_url, folder, render_workers=2) as client:
+        state = start(client, "mixed", "m" * 20)
+        token = state["token"]
+        assert state["max_trials"] == 1 + 2 + 9  # practice, both orders of the pair, stop.trials
+        assert [t["index"] for t in state["trials"]] == [0, 1, 2, 3]  # the first adaptive one
+        for index in (0, 1, 2):
+            assert answer(client, token, index, 1).json()["next_index"] == index + 1
+        assert client.post(f"/api/participants/{token}/complete").status_code == 409
+        final = run_session(client, database_url, "mixed", seed=2, most=12, browser="m" * 20)
+    blocks = [(trial.procedure, trial.block) for trial, _ in answered_trials(database_url, token)]
+    assert blocks[:3] == [(None, 0), (None, 1), (None, 1)]
+    assert {block for procedure, block in blocks[3:]} == {2}  # the block after the pairs'
+    assert final["completed"] is True
