@@ -168,7 +168,7 @@ def _save_checked(
         "received_at": utcnow(),
     }
     if procedure is not None:
-        return _save_adaptive(session, participant, design, sent, row, ahead)
+        return _save_adaptive(session, token, participant, design, sent, row, ahead)
     try:  # a Core insert: no unit of work and no RETURNING, the row is all known here
         session.execute(insert(Response).values(**row))
         session.commit()
@@ -186,6 +186,7 @@ def _save_checked(
 
 def _save_adaptive(
     session: Session,
+    token: str,
     participant: Participant,
     design: Design,
     sent: ResponseCreate,
@@ -195,17 +196,22 @@ def _save_adaptive(
     """Store the answer to an adaptive trial and create the trial it leads to (if a procedure
     still runs) in one transaction: no answer is stored without its follow-up decided.
 
-    The answer's row goes first: a concurrent answer to the same trial then waits for this
-    transaction and fails on the trial's unique response, so one next trial is created; and
-    should two transactions still reach the same next index, the trials' unique
-    (participant, index) makes the second a repeat."""
+    The answer's row goes first, by the one-statement insert that stores it only if the session
+    is still open and the trial still due (a withdrawal or a concurrent answer since the checks
+    above stores nothing): a concurrent answer to the same trial waits for this transaction and
+    stores nothing, so one next trial is created; and should two transactions still reach the
+    same next index, the trials' unique (participant, index) makes the second a repeat."""
     connection = session.connection()
     session.commit()  # ends the autocommit reads; the statements below are one transaction
     if connection.in_transaction():
         connection.commit()
     connection.execution_options(isolation_level=connection.default_isolation_level)
-    try:
-        session.execute(insert(Response).values(**row))
+    params = {name: row[name] for name in (*RECORDED, "idempotency_key", "received_at")}
+    params.update(token=token, trial_index=sent.trial_index)
+    statement = _insert_if_due(connection.dialect.name)
+    try:  # on the session's connection, in its transaction (not an ORM bulk insert)
+        if session.connection().execute(statement, params).first() is None:
+            return _concurrent_repeat(session, participant, sent, row["trial_id"])
         index = session.scalar(
             select(func.max(Trial.index)).where(Trial.participant_id == participant.id)
         )
@@ -230,7 +236,7 @@ def _concurrent_repeat(
     """The answer to a save that lost to a concurrent one: the row that one stored."""
     session.rollback()
     stored = session.scalar(select(Response).where(Response.trial_id == trial_id))
-    if stored is None:  # the other transaction failed too: nothing is stored, the page retries
+    if stored is None:  # the session changed meanwhile (withdrawn, ...): a retry says how
         raise Refusal(
             "unavailable", "trial_index", "the answer was not stored: send it again", retry_after=1
         )
