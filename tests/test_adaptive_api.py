@@ -423,3 +423,31 @@ def test_a_staircase_after_practice_and_fixed_pairs(database_url, tmp_path):
     assert blocks[:3] == [(None, 0), (None, 1), (None, 1)]
     assert {block for procedure, block in blocks[3:]} == {2}  # the block after the pairs'
     assert final["completed"] is True
+
+
+def test_clips_not_ready_are_answered_retry_and_the_start_resumed(
+    sqlite_url, tmp_path, monkeypatch
+):
+    """With no time to wait, a state whose clips are still rendering is a 503 saying so; a
+    start carrying the page's resume secret is too (its retry resumes the same session), a start
+    without one is answered with the trial's clips not named yet (the secret is in that reply)."""
+    from perceptlab.server.study import adaptive_clips
+
+    monkeypatch.setattr(adaptive_clips, "WAIT_S", 0.0)
+    folder = site(tmp_path, two_staircases())
+    with app_client(sqlite_url, folder, render_workers=1) as client:
+        body = {"client_id": "w" * 20, "resume_secret": "s" * 22}
+        first = client.post("/api/e/stairs/participants", json=body)
+        assert first.status_code == 503, first.text
+        assert first.headers["Retry-After"] == "1"
+        assert first.json()["detail"][0]["msg"] == "the next clips are being prepared"
+        bare = client.post("/api/e/stairs/participants", json={"client_id": "v" * 20})
+        assert bare.status_code == 200 and bare.json()["resume_secret"]
+        assert bare.json()["trials"][0]["clip_urls"] is not None
+        monkeypatch.setattr(adaptive_clips, "WAIT_S", 10.0)
+        resumed = client.post("/api/e/stairs/participants", json=body).json()
+        assert "missing" not in " ".join(resumed["trials"][0]["clip_urls"])
+        later = state_of(client, bare.json()["token"])["trials"][0]["clip_urls"]
+        assert "missing" not in " ".join(later) and len(later) == 2
+    with Session(make_engine(sqlite_url)) as session:
+        assert session.scalar(select(func.count()).select_from(Participant)) == 2
