@@ -296,6 +296,15 @@ def test_with_rendering_off_the_grid_built_offline_serves_the_same_clips(databas
     for clip in rendered:  # on demand, the bytes of the offline build
         assert clip.read_bytes() == (off / "clips-stairs" / "adaptive" / clip.name).read_bytes()
 
+    # A grid clip gone while a session runs: its state says so rather than "retry".
+    with app_client(database_url, off, render_workers=0) as client:
+        token = start(client, "stairs", "g" * 20)["token"]
+        for alternative in trial_row(database_url, token, 0).alternatives:
+            (off / "clips-stairs" / alternative["file"]).unlink()
+        gone = client.get(f"/api/participants/{token}")
+        assert gone.status_code == 404, gone.text
+        assert "not built and rendering is off" in gone.json()["detail"][0]["msg"]
+
 
 @pytest.mark.parametrize("interleave", ["cycle"])
 def test_cycled_procedures_take_turns(sqlite_url, tmp_path, interleave):

@@ -119,8 +119,13 @@ class AdaptiveClips:
             raise Refusal(
                 "unavailable", "clips", "the next clips are being prepared", retry_after=1
             ) from None
-        except ClipMissing as error:
-            raise Refusal("not_found", "clips", str(error)) from None
+        except ClipMissing as error:  # the grid is incomplete: the experimenter's to fix
+            log.error("%s: %s", design.slug, error)
+            raise Refusal(
+                "not_found",
+                "clips",
+                "a clip of this trial is not built and rendering is off: tell the experimenter",
+            ) from None
         except Exception as error:  # a render failed (a worker died, ...): a retry renders again
             log.error("clip of %s trial %d not rendered: %s", design.slug, due.index, error)
             raise Refusal(
