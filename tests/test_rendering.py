@@ -151,6 +151,23 @@ def test_needed_clips_go_first_and_old_prefetches_are_dropped(tmp_path):
         assert not (tmp_path / "old.mp4").exists()
 
 
+def test_a_prefetched_clip_someone_then_waits_for_goes_first(tmp_path):
+    makes = [{"model": "blink", "duration_frames": 4 + i / 10} for i in range(3)]
+    with Renderer(1) as pool:
+        busy = pool.ensure(tmp_path, "busy.mp4", makes[0], *_size())
+        while pool.queued:
+            time.sleep(0.01)
+        early = pool.prefetch(tmp_path, "early.mp4", makes[1], *_size())
+        late = pool.prefetch(tmp_path, "late.mp4", makes[2], *_size())
+        awaited = pool.ensure(tmp_path, "late.mp4", makes[2], *_size())
+        wait([busy, early, late, awaited], timeout=120)
+        assert late.result() == awaited.result()
+        assert (tmp_path / "late.mp4").stat().st_mtime_ns < (
+            tmp_path / "early.mp4"
+        ).stat().st_mtime_ns
+        assert pool.rendered == 3
+
+
 def test_rendering_off_names_the_file_and_the_build_command(tmp_path):
     assert Settings(render_workers=0).render_workers == 0
     with pytest.raises(ValueError, match="PERCEPTLAB_RENDER_WORKERS must be 0"):
@@ -214,3 +231,41 @@ def test_the_app_has_a_renderer_while_it_serves(tmp_path, sqlite_url, workers):
     closed = renderer.ensure(tmp_path, "late.mp4", {}, *_size())  # shut down with the app
     with pytest.raises(ClipMissing if workers == 0 else RenderError):
         closed.result(timeout=0)
+
+
+ADAPTIVE = """\
+slug: adaptive-render
+title: Adaptive render
+consent: Test consent.
+instructions: Choose.
+trial: choice
+adaptive:
+  procedures:
+    - name: model-up
+      method: staircase
+      parameter: duration_frames
+      grid: {from: 8, to: 9, step: 0.5}
+      alternatives:
+        - {name: shorter, offset: -1, make: {model: blink}}
+        - {name: longer, offset: 1, make: {model: blink}}
+      yes_when: shorter
+      start: 8
+      steps: [0.5]
+      stop: {trials: 2}
+clips: {dir: clips, fps: 30, width: 32, height: 32}
+"""
+
+
+def test_an_adaptive_design_starts_the_workers_with_the_app(tmp_path, sqlite_url):
+    from fastapi.testclient import TestClient
+    from perceptlab.server.http.app import create_app
+
+    (tmp_path / "experiments").mkdir()
+    (tmp_path / "experiments" / "adaptive.yaml").write_text(ADAPTIVE)
+    settings = Settings(database_url=sqlite_url, experiments_dir=tmp_path / "experiments")
+    with TestClient(create_app(settings)) as client:
+        assert client.app.state.registry.slugs() == ["adaptive-render"]
+        renderer, deadline = client.app.state.renderer, time.monotonic() + 60
+        while not renderer.pids and time.monotonic() < deadline:
+            time.sleep(0.05)  # started in the background: the app does not wait for them
+        assert len(renderer.pids) == 1
