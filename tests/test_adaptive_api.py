@@ -23,6 +23,7 @@ from perceptlab.server.design.adaptive import alternative_make, clip_file
 from perceptlab.server.design.loading import load_design
 from perceptlab.server.store.db import make_engine
 from perceptlab.server.store.models import Participant, Response, Trial
+from perceptlab.server.study.clips import mp4_seconds
 from perceptlab.server.study.export import export_rows
 from sqlalchemy import func, select
 from sqlalchemy.orm import Session
@@ -221,6 +222,18 @@ def test_two_interleaved_staircases_follow_their_rule_to_the_end(database_url, t
         assert stair.value is None  # and it ran until it stopped
         orders = [row["order"] for row in mine]
         assert abs(orders.count("ab") - orders.count("ba")) <= 1  # order balanced
+    # every answered trial's two clips count in the session's minimum playing time
+    clips = folder / "clips-stairs"
+    played = [
+        mp4_seconds(clips / alternative["file"])
+        for trial, _ in answered_trials(database_url, state["token"])
+        for alternative in trial.alternatives
+    ]
+    with Session(make_engine(database_url)) as session:
+        stored = session.scalar(
+            select(Participant.min_seconds).where(Participant.token == state["token"])
+        )
+    assert min(played) > 1 and stored == pytest.approx(sum(played))
 
 
 def test_a_repeated_answer_and_twenty_concurrent_ones_create_one_next_trial(database_url, tmp_path):

@@ -13,8 +13,8 @@ procedure has stopped no trial follows, and the session can complete.
 from __future__ import annotations
 
 import random
-from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Protocol
 
 from perceptlab.analysis import QuestPlus, Staircase
 from perceptlab.server.design.adaptive import alternative_make, clip_file
@@ -37,9 +37,14 @@ class ClipOrder:
     make: dict
 
 
-# Told, once a trial is created, the clips it plays and those the trial after it may play
-# (the server's renderer: `adaptive_clips.py`).
-Ahead = Callable[[Design, list[ClipOrder], list[ClipOrder]], None]
+class ClipService(Protocol):
+    """The clips of adaptive trials as the server has them (`adaptive_clips.AdaptiveClips`)."""
+
+    def order(self, design: Design, clips: list[ClipOrder], ahead: list[ClipOrder]) -> None:
+        """A trial was created: render its clips, and ahead those the next one may play."""
+
+    def seconds(self, design: Design, file: str) -> float | None:
+        """How long the clip plays (None if unknown)."""
 
 
 @dataclass

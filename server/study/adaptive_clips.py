@@ -54,13 +54,18 @@ class AdaptiveClips:
 
     def order(self, design: Design, clips: list[ClipOrder], ahead: list[ClipOrder]) -> None:
         """A trial was created: render its clips, then those the trial after it may play
-        (`adaptive.Ahead`)."""
+        (`adaptive.ClipService`)."""
         if not self.rendering:
             return
         for clip in clips:
             self._request(design, clip, needed=True)
         for clip in ahead:
             self._request(design, clip, needed=False)
+
+    def seconds(self, design: Design, file: str) -> float | None:
+        """How long the clip plays, as its MP4 header says (None if unknown or missing)."""
+        library = self._library(design)
+        return library.seconds(file) if library is not None else None
 
     def order_start(self, design: Design) -> None:
         """Render ahead the first trial of each procedure: what new sessions start with."""

@@ -2,7 +2,8 @@
 
 - **Plausible timing.** The page opens the rating only once the clip has played to its end, so a
   session that played its clips cannot complete sooner than they take to play once each
-  (`Participant.min_seconds`, summed at the start from the clips' MP4 headers). The time is the
+  (`Participant.min_seconds`, summed at the start from the clips' MP4 headers; an adaptive
+  trial's clips are added as it is answered). The time is the
   server's, from the start to the completion: a browser's clock or an `rt_ms` of 0 sent by a
   script proves nothing, and a response outbox flushed in a burst after a minute offline does
   not shorten it. On a panel design a session faster than :data:`MIN_FRACTION` of that is

@@ -12,7 +12,7 @@ from functools import cache
 from perceptlab.server.design.schema import Design, LikertScale, SliderScale
 from perceptlab.server.refusal import Refusal
 from perceptlab.server.store.models import Event, Participant, Response, Trial, utcnow
-from perceptlab.server.study.adaptive import Ahead, next_trial
+from perceptlab.server.study.adaptive import ClipService, next_trial
 from perceptlab.server.study.completion import check_completion
 from perceptlab.server.study.panels import completion
 from perceptlab.server.study.participants import answered_indices, trial_count
@@ -24,7 +24,7 @@ from perceptlab.server.study.schemas import (
     ResponseCreate,
     ResponsePublic,
 )
-from sqlalchemy import Connection, Insert, ScalarSelect, bindparam, func, insert, select
+from sqlalchemy import Connection, Insert, ScalarSelect, bindparam, func, insert, select, update
 from sqlalchemy.dialects import postgresql, sqlite
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session, aliased
@@ -42,11 +42,12 @@ def save_response(
     token: str,
     design_of: Callable[[int, Session], Design],
     sent: ResponseCreate,
-    ahead: Ahead | None = None,
+    clips: ClipService | None = None,
 ) -> ResponsePublic:
     """Store `sent` for the participant of `token`; return what is stored (also for a repeated
-    submit). `design_of(version_id, session)` gives the participant's own design; `ahead` is
-    told the clips of an adaptive trial the answer created (`adaptive.Created`), once committed.
+    submit). `design_of(version_id, session)` gives the participant's own design; `clips` is
+    told the clips of an adaptive trial the answer created, once committed, and gives the
+    answered one's playing time.
 
     On `connection` each statement is its own transaction (`Database.run_autocommit`), so the
     hot path of every session is one round trip. For a participant this process knows, the
@@ -79,7 +80,7 @@ def save_response(
                         duplicate=False,
                         next_index=_due(sent.trial_index + 1, total),
                     )
-        return _save_checked(session, token, design_of, sent, ahead)
+        return _save_checked(session, token, design_of, sent, clips)
 
 
 @cache
@@ -121,7 +122,7 @@ def _save_checked(
     token: str,
     design_of: Callable[[int, Session], Design],
     sent: ResponseCreate,
-    ahead: Ahead | None = None,
+    clips: ClipService | None = None,
 ) -> ResponsePublic:
     """The save with every check made in Python, each refusal saying what is wrong: the
     participant, the trial with any stored answer and the progress in one query, then the
@@ -168,7 +169,7 @@ def _save_checked(
         "received_at": utcnow(),
     }
     if procedure is not None:
-        return _save_adaptive(session, token, participant, design, sent, row, ahead)
+        return _save_adaptive(session, token, participant, design, sent, row, clips)
     try:  # a Core insert: no unit of work and no RETURNING, the row is all known here
         session.execute(insert(Response).values(**row))
         session.commit()
@@ -191,7 +192,7 @@ def _save_adaptive(
     design: Design,
     sent: ResponseCreate,
     row: dict,
-    ahead: Ahead | None,
+    clips: ClipService | None,
 ) -> ResponsePublic:
     """Store the answer to an adaptive trial and create the trial it leads to (if a procedure
     still runs) in one transaction: no answer is stored without its follow-up decided.
@@ -212,6 +213,8 @@ def _save_adaptive(
     try:  # on the session's connection, in its transaction (not an ORM bulk insert)
         if session.connection().execute(statement, params).first() is None:
             return _concurrent_repeat(session, participant, sent, row["trial_id"])
+        if clips is not None:
+            _add_playing_time(session, participant, design, row["trial_id"], clips)
         index = session.scalar(
             select(func.max(Trial.index)).where(Trial.participant_id == participant.id)
         )
@@ -219,8 +222,8 @@ def _save_adaptive(
         session.commit()
     except IntegrityError:
         return _concurrent_repeat(session, participant, sent, row["trial_id"])
-    if created is not None and ahead is not None:
-        ahead(design, created.clips, created.ahead)
+    if created is not None and clips is not None:
+        clips.order(design, created.clips, created.ahead)
     return ResponsePublic(
         trial_index=sent.trial_index,
         value=sent.value,
@@ -228,6 +231,21 @@ def _save_adaptive(
         duplicate=False,
         next_index=created.trial.index if created is not None else None,
     )
+
+
+def _add_playing_time(
+    session: Session, participant: Participant, design: Design, trial_id: int, clips: ClipService
+) -> None:
+    """Count the answered trial's clips in the session's minimum playing time
+    (`completion.py`): an adaptive trial's clips are known only once it is created."""
+    alternatives = session.scalar(select(Trial.alternatives).where(Trial.id == trial_id))
+    played = sum(clips.seconds(design, alternative["file"]) or 0.0 for alternative in alternatives)
+    if played:
+        session.execute(
+            update(Participant)
+            .where(Participant.id == participant.id)
+            .values(min_seconds=func.coalesce(Participant.min_seconds, 0.0) + played)
+        )
 
 
 def _concurrent_repeat(

@@ -149,8 +149,8 @@ async def respond(
     """Store one rating; acknowledged only once committed. Repeating it returns the stored one.
     An answer to an adaptive trial creates the next one and has its clips rendered ahead."""
     # The hot path: the token's lookup is part of the one query that checks the trial.
-    ahead = _adaptive_clips(request).order
-    return await db.run_autocommit(save_response, token, registry.design_of, body, ahead)
+    clips = _adaptive_clips(request)
+    return await db.run_autocommit(save_response, token, registry.design_of, body, clips)
 
 
 @router.post("/participants/{token}/events", status_code=204)
