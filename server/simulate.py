@@ -222,22 +222,33 @@ async def _take_part(run: Run, rng: random.Random) -> bool:
     scale, named = await _scale_of(run, token, state["version"])
     done = set(state["answered"])
     offset = run.model.participant(rng) if run.model is not None else 0.0
-    for trial in state["trials"]:
-        if trial["index"] in done:
-            continue
-        if run.think_ms:
-            await asyncio.sleep(rng.uniform(0.5, 1.5) * run.think_ms / 1000)
-        if _stopping(run):
-            return False
-        seen = run.clips.get(trial["clip_url"].rsplit("/", 1)[-1])
-        value = _answer(run, seen, scale, offset, rng)
-        # With several scales `value` is the first's; the others get random ratings.
-        scales = named and {
-            s["name"]: value if at == 0 else rating(s, rng) for at, s in enumerate(named)
-        }
-        await _respond(run, token, trial["index"], value, seen, rng, scales)
+    trials = [trial for trial in state["trials"] if trial["index"] not in done]
+    while trials:
+        for trial in trials:
+            if run.think_ms:
+                await asyncio.sleep(rng.uniform(0.5, 1.5) * run.think_ms / 1000)
+            if _stopping(run):
+                return False
+            seen = run.clips.get(trial["clip_url"].rsplit("/", 1)[-1])
+            value = _answer(run, seen, scale, offset, rng)
+            # With several scales `value` is the first's; the others get random ratings.
+            scales = named and {
+                s["name"]: value if at == 0 else rating(s, rng) for at, s in enumerate(named)
+            }
+            await _respond(run, token, trial["index"], value, seen, rng, scales)
+        trials = await _created(run, token, state)
     await _request(run, "POST", f"/api/participants/{token}/complete")
     return True
+
+
+async def _created(run: Run, token: str, state: dict[str, Any]) -> list[dict[str, Any]]:
+    """An adaptive session's trial created by the last answer, if any (its state waits for
+    the trial's clips; a 503 meanwhile is retried); nothing more for any other session."""
+    if not state.get("adaptive"):
+        return []
+    state = (await _request(run, "GET", f"/api/participants/{token}")).json()
+    due = state["next_index"]
+    return [trial for trial in state["trials"] if trial["index"] == due]
 
 
 async def _scale_of(

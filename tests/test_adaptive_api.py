@@ -7,6 +7,7 @@ logistic psychometric function of x, from a seeded generator.
 
 from __future__ import annotations
 
+import asyncio
 import math
 import random
 import subprocess
@@ -17,10 +18,11 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import pytest
-from conftest import build_design_clips
+from conftest import LiveServer, build_design_clips
 from perceptlab.analysis import QuestPlus, Staircase
 from perceptlab.server.design.adaptive import alternative_make, clip_file
 from perceptlab.server.design.loading import load_design
+from perceptlab.server.simulate import simulate
 from perceptlab.server.store.db import make_engine
 from perceptlab.server.store.models import Participant, Response, Trial
 from perceptlab.server.study.clips import mp4_seconds
@@ -473,3 +475,22 @@ def test_clips_not_ready_are_answered_retry_and_the_start_resumed(
         assert "missing" not in " ".join(later) and len(later) == 2
     with Session(make_engine(sqlite_url)) as session:
         assert session.scalar(select(func.count()).select_from(Participant)) == 2
+
+
+def test_simulated_participants_run_adaptive_sessions_to_their_end(sqlite_url, tmp_path):
+    folder = site(tmp_path, two_staircases())
+    server = LiveServer(
+        sqlite_url,
+        folder,
+        PERCEPTLAB_RENDER_WORKERS="2",
+        PERCEPTLAB_RATE_LIMIT_EXEMPT='["127.0.0.1"]',
+    )
+    server.start()
+    try:
+        summary = asyncio.run(simulate(server.url, "stairs", 3, 3, seed=4, deadline_s=60))
+    finally:
+        server.stop()
+    assert summary["completed"] == 3, summary
+    rows = exported(sqlite_url, "stairs")
+    per_session = {row["participant"] for row in rows}
+    assert len(per_session) == 3 and all(row["procedure"] for row in rows)
