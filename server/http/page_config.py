@@ -121,6 +121,14 @@ def _keys_html(design: Design, t: Texts) -> Markup:
     wording in its place on a touch screen)."""
     practice = len(design.practice.stimuli)
     first = Markup("{} ").format(t("keys.practice", count=practice)) if practice else ""
+    if design.trial == "choice":
+        answer = {"first": "1", "f": "F", "second": "2", "j": "J"}
+        if design.playback.self_initiated:
+            key = t(f"key.{design.playback.start_key}")
+            keys = t.markup("keys.choice_play", key=key, **answer)
+        else:
+            keys = t.markup("keys.choice_auto", **answer)
+        return Markup("{}{}.").format(first, keys)
     if design.playback.self_initiated:
         play = t.markup("keys.play_key", key=t(f"key.{design.playback.start_key}"))
     else:

@@ -4,7 +4,9 @@
 // the config of the version being served, and switches to the session's version once the
 // participant is known (a session started before the design was edited keeps its scale).
 
+import { progressValues, settled } from "./adaptive.js";
 import { calibrate } from "./calibration.js";
+import { runChoice } from "./choice.js";
 import { ClipLoader } from "./clips.js";
 import { startHeartbeat } from "./heartbeat.js";
 import { deviceClass, isTouch } from "./device.js";
@@ -204,7 +206,7 @@ function claimTab(token) {
 async function checkFresh() {
   if (!session.state || session.stopped || document.hidden) return;
   const screen = document.body.dataset.screen;
-  if (screen === "done" || screen === "end") return;
+  if (screen === "done" || screen === "end" || session.settling) return;
   let fresh;
   try {
     const reply = await fetch(`/api/participants/${session.state.token}`);
@@ -268,6 +270,7 @@ async function start() {
 }
 
 async function resume() {
+  if (!(await settle())) return;
   const index = nextIndex();
   if (index === null) return finish();
   if (config.calibration && !session.state.calibration) return calibrateScreen();
@@ -300,6 +303,7 @@ async function agree() {
     }
     return fail(t("error.start", { message: error.message }));
   }
+  if (!(await settle())) return;
   if (nextIndex() === null) return finish();
   if (config.calibration && !session.state.calibration) return calibrateScreen();
   await toInstructions();
@@ -354,6 +358,8 @@ function progressText(trial) {
   const trials = session.state.trials;
   const practice = trials.filter((t) => t.practice).length;
   if (trial.practice) return t("progress.practice", { n: trial.index + 1, of: practice });
+  const state = session.state;
+  if (state.adaptive) return t("progress.trial_at_most", progressValues(trial, state));
   return t("progress.trial", { n: trial.index - practice + 1, of: trials.length - practice });
 }
 
@@ -363,6 +369,21 @@ function clipWidth() {
   return config.calibration.clip_width_cm * measured.px_per_cm;
 }
 
+// A trial's clips: a choice trial's two, in the order shown, or a rating trial's one.
+const clipsOf = (trial) => trial.clip_urls ?? [trial.clip_url];
+
+// The trial screen's parts for the design's trial type: one clip and a scale, or two clips and
+// two answer buttons.
+function layout(choice) {
+  for (const part of document.querySelectorAll("#screen-trial .choice-part")) {
+    part.hidden = !choice;
+  }
+  $("rating").hidden = choice;
+  $("clip").classList.remove("off");
+  if (choice) $("stage").dataset.presentation = config.choice.presentation;
+  else delete $("stage").dataset.presentation;
+}
+
 async function runTrialAt(index, notice = "") {
   session.abort?.abort();
   const abort = new AbortController();
@@ -370,19 +391,22 @@ async function runTrialAt(index, notice = "") {
   session.abort = abort;
   session.trial = trials[index];
   session.position = index;
+  const choice = config.trial === "choice";
+  layout(choice);
   show("trial");
-  clips.prefetch(trials.slice(index + 1, index + 3).map((t) => t.clip_url));
+  clips.prefetch(trials.slice(index + 1, index + 3).flatMap(clipsOf));
   const params = {
     index,
-    clip_url: trials[index].clip_url,
     progress: progressText(trials[index]),
-    scale: config.scale,
-    scales: config.scales ?? null,
     playback: config.playback,
     clip_width_px: clipWidth(),
     notice,
+    ...(choice
+      ? { clip_urls: clipsOf(trials[index]), choice: config.choice }
+      : { clip_url: trials[index].clip_url, scale: config.scale, scales: config.scales ?? null }),
   };
-  const data = await runTrial($("screen-trial"), params, {
+  const run = choice ? runChoice : runTrial;
+  const data = await run($("screen-trial"), params, {
     clips,
     onEvent: recordEvent,
     signal: abort.signal,
@@ -391,7 +415,32 @@ async function runTrialAt(index, notice = "") {
   session.position = index + 1;
   const url = `/api/participants/${session.state.token}/responses`;
   session.outbox.push("response", url, { ...data, idempotency_key: randomId() });
+  if (session.state.adaptive) return nextAdaptive(abort.signal);
   advance(index + 1);
+}
+
+// The next trial of an adaptive session exists once this answer is stored: wait for it.
+async function nextAdaptive(signal) {
+  $("prompt").textContent = t("choice.next");
+  const fresh = await settled(session, api).catch((error) => {
+    fail(t("error.resume", { message: error.message }));
+    return null;
+  });
+  if (!fresh || session.stopped || signal.aborted) return;
+  session.state = fresh;
+  if (fresh.completed || fresh.next_index === null) return finish();
+  advance(fresh.next_index);
+}
+
+// Before an adaptive session goes on (a reload, a resumed start): the answers still waiting in
+// this page's outbox must be stored, and the session read again, for its next trial to exist.
+// False when the page must not go on (a refused answer is being dealt with).
+async function settle() {
+  if (!session.state.adaptive || session.outbox.lastResponseIndex() === null) return true;
+  const fresh = await settled(session, api);
+  if (!fresh) return false;
+  session.state = fresh;
+  return true;
 }
 
 function advance(index) {
@@ -547,7 +596,11 @@ async function deviceLeftOut() {
 function touchKeys() {
   const practice = config.practice_trials;
   const first = practice ? `${t("keys.practice", { count: practice })} ` : "";
-  const play = config.playback.self_initiated ? t("keys.touch_play") : t("keys.auto_play");
+  const auto = !config.playback.self_initiated;
+  if (config.trial === "choice") {
+    return `${first}${t(auto ? "keys.touch_choice_auto" : "keys.touch_choice_play")}`;
+  }
+  const play = auto ? t("keys.auto_play") : t("keys.touch_play");
   const rate = config.scales
     ? t("keys.touch_scales")
     : config.scale.type === "likert"
