@@ -187,7 +187,9 @@ function applyConfig(next) {
   $("keys-text").innerHTML = texts.keys_html;
   $("end-text").innerHTML = texts.end_html;
   $("preview-text").textContent = texts.description;
-  Object.assign($("clip"), { width: next.clip_width, height: next.clip_height });
+  for (const video of [$("clip"), $("clip-2")]) {
+    Object.assign(video, { width: next.clip_width, height: next.clip_height });
+  }
 }
 
 // One tab runs a session: a tab that opens it (in this browser) stops the tab that had it, which

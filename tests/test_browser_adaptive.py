@@ -1,0 +1,209 @@
+"""Adaptive sessions in Debian's Chromium, with clips rendered on demand by the server's real
+render workers (blink clips at the design's 320 x 240).
+
+One session by keyboard alone, answered by a simulated observer who knows what it sees (each
+clip told by its bytes) and prefers the blink closest to 10 frames: the export's x, yes and
+chosen follow it to the end page. And the issue's measurement: 20 sessions at once in one
+Chromium, each answering 300-600 ms after answering opens, and for every trial after the first
+the wait from the answer before it to the trial's two clips being ready to play (shown_at of
+trial n minus responded_at of trial n - 1, both stamped by the page): at most 1 s.
+"""
+
+from __future__ import annotations
+
+import csv
+import hashlib
+import io
+import random
+import shutil
+import statistics
+import time
+from datetime import datetime
+from pathlib import Path
+
+import httpx
+import pytest
+from conftest import LiveServer
+from perceptlab.server.design.adaptive import grid_clips
+from perceptlab.server.design.loading import load_design
+from test_browser import wait_screen
+from test_browser_choice import session_state
+
+DESIGN = Path(__file__).resolve().parent / "adaptive" / "blink-2afc-test.yaml"
+SLUG = "blink-2afc-test"
+MOST_NATURAL = 10  # frames: the simulated observer's preferred blink duration
+SESSIONS = 20
+MAX_WAIT_MS = 1000  # the issue: a participant never waits more than 1 s for a clip
+RENDER_WORKERS = "2"
+
+
+@pytest.fixture
+def adaptive_server(sqlite_url, tmp_path):
+    """A live server on a folder holding the adaptive design alone, its clips not built: every
+    clip is rendered on demand."""
+    folder = tmp_path / "experiments"
+    folder.mkdir()
+    shutil.copy(DESIGN, folder / DESIGN.name)
+    server = LiveServer(
+        sqlite_url,
+        folder,
+        PERCEPTLAB_RENDER_WORKERS=RENDER_WORKERS,
+        PERCEPTLAB_RATE_LIMIT_EXEMPT='["127.0.0.1"]',
+    )
+    server.start()
+    yield server
+    server.stop()
+
+
+def export_rows(server) -> list[dict]:
+    exported = server.cli("export", SLUG, "--format", "csv")
+    assert exported.returncode == 0, exported.stderr
+    return list(csv.DictReader(io.StringIO(exported.stdout)))
+
+
+def moment(text: str) -> datetime:
+    return datetime.fromisoformat(text.replace("Z", "+00:00"))
+
+
+class Observer:
+    """Tells a clip's blink duration by its bytes (the on-demand clips are files named by
+    their parameters: `grid_clips`), and chooses the blink closer to MOST_NATURAL frames (the
+    longer on a tie)."""
+
+    def __init__(self, server: LiveServer) -> None:
+        design = load_design(server.experiments / DESIGN.name, check_files=False).design
+        self.folder = server.experiments / "clips" / SLUG
+        self.frames = {clip.file: clip.make["duration_frames"] for clip in grid_clips(design)}
+        self.server = server
+
+    def duration(self, url: str) -> float:
+        content = httpx.get(self.server.url + url).content
+        digest = hashlib.sha256(content).hexdigest()
+        for file, frames in self.frames.items():
+            path = self.folder / file
+            if path.exists() and hashlib.sha256(path.read_bytes()).hexdigest() == digest:
+                return frames
+        raise AssertionError(f"{url} is none of the design's clips")
+
+    def choose(self, urls: list[str]) -> int:
+        """The position (1, 2) of the blink closer to MOST_NATURAL, the longer on a tie."""
+        first, second = (self.duration(url) for url in urls)
+        off_first, off_second = abs(first - MOST_NATURAL), abs(second - MOST_NATURAL)
+        if off_first != off_second:
+            return 1 if off_first < off_second else 2
+        return 1 if first > second else 2
+
+
+def test_an_adaptive_session_by_keyboard_follows_the_observer_to_the_end(page, adaptive_server):
+    page.goto(f"{adaptive_server.url}/e/{SLUG}")
+    wait_screen(page, "consent")
+    page.keyboard.press("Enter")
+    wait_screen(page, "instructions")
+    page.keyboard.press("Enter")
+    observer = Observer(adaptive_server)
+    keys = {1: ["1", "f"], 2: ["2", "j"]}
+    index = 0
+    while True:
+        page.wait_for_selector(
+            f"body[data-screen='done'], body[data-trial='{index}'][data-phase='ready']",
+            timeout=30_000,
+        )
+        if page.get_attribute("body", "data-screen") == "done":
+            break
+        assert page.inner_text("#progress") == f"Trial {index + 1} of at most 10"
+        trial = session_state(page, adaptive_server, SLUG)["trials"][index]
+        position = observer.choose(trial["clip_urls"])
+        page.keyboard.press("Space")
+        page.wait_for_selector(f"body[data-trial='{index}'][data-phase='answering']")
+        page.keyboard.press(keys[position][index % 2])
+        index += 1
+    assert index == 10  # both staircases ran their 5 trials
+    assert page.inner_text("#completion-code")
+
+    rows = export_rows(adaptive_server)
+    assert [int(row["trial"]) for row in rows] == list(range(10))
+    # The staircases take turns (interleave: cycle), each from its start.
+    assert [row["procedure"] for row in rows] == ["from-short", "from-long"] * 5
+    assert [float(row["x"]) for row in rows[:2]] == [8.0, 12.0]
+    for row in rows:
+        x = float(row["x"])
+        shorter, longer = abs(x - 1 - MOST_NATURAL), abs(x + 1 - MOST_NATURAL)
+        expected = "shorter" if shorter < longer else "longer"
+        assert row["chosen"] == expected, row
+        assert row["yes"] == ("1" if expected == "shorter" else "0")
+        position = int(float(row["response"]))
+        assert row["chosen"] == (row["first"] if position == 1 else row["second"])
+        assert row["order"] == ("ab" if row["first"] == "shorter" else "ba")
+    # Both staircases move toward the most natural duration.
+    for name in ("from-short", "from-long"):
+        xs = [float(row["x"]) for row in rows if row["procedure"] == name]
+        assert abs(xs[-1] - MOST_NATURAL) < abs(xs[0] - MOST_NATURAL), (name, xs)
+
+
+# Where a page is: its screen and its trial's phase.
+PHASE = "() => [document.body.dataset.screen, document.body.dataset.phase]"
+
+
+def test_twenty_concurrent_adaptive_sessions_wait_at_most_a_second_for_their_clips(
+    browser, adaptive_server
+):
+    rng = random.Random(16)
+    contexts = [browser.new_context() for _ in range(SESSIONS)]
+    pages = [context.new_page() for context in contexts]
+    errors: list[str] = []
+    try:
+        for page in pages:
+            page.on("pageerror", lambda error: errors.append(str(error)))
+            page.goto(f"{adaptive_server.url}/e/{SLUG}", wait_until="commit")
+        due: dict[int, tuple[str, float]] = {}  # page -> (key, when to press it)
+        done: set[int] = set()
+        deadline = time.monotonic() + 150
+        # One step for each page when it is due, as a quick person would take it: Enter on the
+        # consent and the instructions, Space once the clips are ready, the answer 300-600 ms
+        # after answering opened.
+        while len(done) < SESSIONS:
+            assert time.monotonic() < deadline, f"{len(done)} of {SESSIONS} sessions finished"
+            for number, page in enumerate(pages):
+                if number in done:
+                    continue
+                screen, phase = page.evaluate(PHASE)
+                now = time.monotonic()
+                if screen == "done":
+                    done.add(number)
+                elif screen in ("consent", "instructions"):
+                    page.keyboard.press("Enter")
+                    time.sleep(0.05)
+                elif screen == "trial" and phase == "ready":
+                    page.keyboard.press("Space")
+                elif screen == "trial" and phase == "answering":
+                    answer = (rng.choice("12fj"), now + rng.uniform(0.3, 0.6))
+                    key, when = due.setdefault(number, answer)
+                    if now >= when:
+                        page.keyboard.press(key)
+                        del due[number]
+            time.sleep(0.02)
+    finally:
+        for context in contexts:
+            context.close()
+    assert not errors, errors
+
+    rows = export_rows(adaptive_server)
+    by_participant: dict[str, list[dict]] = {}
+    for row in rows:
+        by_participant.setdefault(row["participant"], []).append(row)
+    assert len(by_participant) == SESSIONS
+    waits = []
+    for trials in by_participant.values():
+        trials.sort(key=lambda row: int(row["trial"]))
+        assert [int(row["trial"]) for row in trials] == list(range(10))
+        for before, after in zip(trials, trials[1:], strict=False):
+            wait = moment(after["shown_at"]) - moment(before["responded_at"])
+            waits.append(wait.total_seconds() * 1000)
+    waits.sort()
+    p95 = waits[max(0, round(0.95 * len(waits)) - 1)]
+    print(
+        f"\n{SESSIONS} concurrent adaptive sessions, {len(waits)} waits from an answer to the "
+        f"next trial's clips ready to play (rendering on, {RENDER_WORKERS} workers, 320x240): "
+        f"median {statistics.median(waits):.0f} ms, p95 {p95:.0f} ms, max {waits[-1]:.0f} ms"
+    )
+    assert waits[-1] <= MAX_WAIT_MS, f"max wait {waits[-1]:.0f} ms"
