@@ -14,6 +14,7 @@ from __future__ import annotations
 import csv
 import hashlib
 import io
+import json
 import random
 import shutil
 import statistics
@@ -23,9 +24,13 @@ from pathlib import Path
 
 import httpx
 import pytest
-from conftest import LiveServer
+from conftest import POSTGRES_URL, LiveServer, _fresh_postgres, _postgres_reason
 from perceptlab.server.design.adaptive import grid_clips
 from perceptlab.server.design.loading import load_design
+from perceptlab.server.store.migrate import upgrade
+from perceptlab.server.store.models import Participant, Response
+from sqlalchemy import create_engine, func, select
+from sqlalchemy.orm import Session
 from test_browser import wait_screen
 from test_browser_choice import session_state
 
@@ -35,34 +40,55 @@ MOST_NATURAL = 10  # frames: the simulated observer's preferred blink duration
 SESSIONS = 20
 MAX_WAIT_MS = 1000  # the issue: a participant never waits more than 1 s for a clip
 RENDER_WORKERS = "2"
+# Participants arrive one after another (not all in the same instant): 20 sessions started
+# within 10 s, each lasting about 40 s, so all 20 run at once for most of the test.
+ARRIVAL_S = 0.5
 
 
-@pytest.fixture
-def adaptive_server(sqlite_url, tmp_path):
+def serve(database_url: str, tmp_path: Path):
     """A live server on a folder holding the adaptive design alone, its clips not built: every
     clip is rendered on demand."""
     folder = tmp_path / "experiments"
     folder.mkdir()
     shutil.copy(DESIGN, folder / DESIGN.name)
     server = LiveServer(
-        sqlite_url,
+        database_url,
         folder,
         PERCEPTLAB_RENDER_WORKERS=RENDER_WORKERS,
         PERCEPTLAB_RATE_LIMIT_EXEMPT='["127.0.0.1"]',
     )
     server.start()
+    return server
+
+
+@pytest.fixture
+def adaptive_server(sqlite_url, tmp_path):
+    server = serve(sqlite_url, tmp_path)
     yield server
     server.stop()
+
+
+@pytest.fixture
+def busy_server(tmp_path):
+    """The server as a study with many participants at once runs it: on PostgreSQL (SQLite
+    when no PostgreSQL is reachable, said on the output)."""
+    if _postgres_reason() is None:
+        url, drop = _fresh_postgres(POSTGRES_URL)
+        upgrade(url)
+    else:
+        print(f"\non SQLite: {_postgres_reason()}")
+        url, drop = f"sqlite:///{tmp_path / 'busy.db'}", lambda: None
+        upgrade(url)
+    server = serve(url, tmp_path)
+    yield server
+    server.stop()
+    drop()
 
 
 def export_rows(server) -> list[dict]:
     exported = server.cli("export", SLUG, "--format", "csv")
     assert exported.returncode == 0, exported.stderr
     return list(csv.DictReader(io.StringIO(exported.stdout)))
-
-
-def moment(text: str) -> datetime:
-    return datetime.fromisoformat(text.replace("Z", "+00:00"))
 
 
 class Observer:
@@ -140,36 +166,72 @@ def test_an_adaptive_session_by_keyboard_follows_the_observer_to_the_end(page, a
         assert abs(xs[-1] - MOST_NATURAL) < abs(xs[0] - MOST_NATURAL), (name, xs)
 
 
+# Every request the page makes with fetch (its API calls and its clips): method, URL, start and
+# end (ms since the page's time origin), to say where a wait went.
+FETCHES = """
+window.__fetches = [];
+const fetched = window.fetch;
+window.fetch = async function (url, options = {}) {
+  const start = performance.now();
+  try {
+    return await fetched.call(this, url, options);
+  } finally {
+    window.__fetches.push([options.method || "GET", String(url), start, performance.now()]);
+  }
+};
+"""
 # Where a page is: its screen and its trial's phase.
 PHASE = "() => [document.body.dataset.screen, document.body.dataset.phase]"
+# The page's requests, their times as epoch milliseconds (as the ISO stamps of its answers).
+FETCHED = """window.__fetches.map(([method, url, start, end]) => {
+  const origin = performance.timeOrigin;
+  return [method, url, origin + start, origin + end];
+})"""
 
 
 def test_twenty_concurrent_adaptive_sessions_wait_at_most_a_second_for_their_clips(
-    browser, adaptive_server
+    browser, busy_server
 ):
     rng = random.Random(16)
     contexts = [browser.new_context() for _ in range(SESSIONS)]
     pages = [context.new_page() for context in contexts]
     errors: list[str] = []
+    answers: dict[int, dict[int, dict]] = {number: {} for number in range(SESSIONS)}
+
+    def sent(number: int, request) -> None:
+        """Every answer as the page sends it (a retry sends the same one again)."""
+        if request.method == "POST" and request.url.endswith("/responses"):
+            body = json.loads(request.post_data)
+            answers[number][body["trial_index"]] = body
+
     try:
-        for page in pages:
+        for number, page in enumerate(pages):
             page.on("pageerror", lambda error: errors.append(str(error)))
-            page.goto(f"{adaptive_server.url}/e/{SLUG}", wait_until="commit")
+            page.on("request", lambda request, number=number: sent(number, request))
+            page.add_init_script(FETCHES)
+        fetches: dict[int, list] = {}
         due: dict[int, tuple[str, float]] = {}  # page -> (key, when to press it)
         done: set[int] = set()
-        deadline = time.monotonic() + 150
+        start = time.monotonic()
+        arrivals = [start + number * ARRIVAL_S for number in range(SESSIONS)]
+        opened = 0
         # One step for each page when it is due, as a quick person would take it: Enter on the
         # consent and the instructions, Space once the clips are ready, the answer 300-600 ms
         # after answering opened.
         while len(done) < SESSIONS:
-            assert time.monotonic() < deadline, f"{len(done)} of {SESSIONS} sessions finished"
-            for number, page in enumerate(pages):
+            now = time.monotonic()
+            assert now < start + 150, f"{len(done)} of {SESSIONS} sessions finished"
+            if opened < SESSIONS and now >= arrivals[opened]:
+                pages[opened].goto(f"{busy_server.url}/e/{SLUG}", wait_until="commit")
+                opened += 1
+            for number, page in enumerate(pages[:opened]):
                 if number in done:
                     continue
                 screen, phase = page.evaluate(PHASE)
                 now = time.monotonic()
                 if screen == "done":
                     done.add(number)
+                    fetches[number] = page.evaluate(FETCHED)
                 elif screen in ("consent", "instructions"):
                     page.keyboard.press("Enter")
                     time.sleep(0.05)
@@ -187,23 +249,62 @@ def test_twenty_concurrent_adaptive_sessions_wait_at_most_a_second_for_their_cli
             context.close()
     assert not errors, errors
 
-    rows = export_rows(adaptive_server)
-    by_participant: dict[str, list[dict]] = {}
-    for row in rows:
-        by_participant.setdefault(row["participant"], []).append(row)
-    assert len(by_participant) == SESSIONS
-    waits = []
-    for trials in by_participant.values():
-        trials.sort(key=lambda row: int(row["trial"]))
-        assert [int(row["trial"]) for row in trials] == list(range(10))
-        for before, after in zip(trials, trials[1:], strict=False):
-            wait = moment(after["shown_at"]) - moment(before["responded_at"])
-            waits.append(wait.total_seconds() * 1000)
-    waits.sort()
-    p95 = waits[max(0, round(0.95 * len(waits)) - 1)]
+    engine = create_engine(busy_server.database_url)
+    with Session(engine) as session:
+        stored = session.scalar(select(func.count(Response.id)))
+        completed = session.scalar(
+            select(func.count(Participant.id)).where(Participant.completed_at.is_not(None))
+        )
+    engine.dispose()
+    assert (stored, completed) == (SESSIONS * 10, SESSIONS)
+
+    # The page's own stamps, as it sent (and the server stored) them; and where each wait went.
+    waits, parts = [], {"stored": [], "state": [], "clips": [], "decoded": []}
+    for number, trials in answers.items():
+        assert sorted(trials) == list(range(10))
+        for index in range(1, 10):
+            answered = epoch_ms(trials[index - 1]["responded_at"])
+            shown = epoch_ms(trials[index]["shown_at"])
+            waits.append(shown - answered)
+            between = [f for f in fetches[number] if answered - 5 <= f[2] and f[3] <= shown + 5]
+            for name, took in where_it_went(between, answered, shown).items():
+                parts[name].append(took)
     print(
-        f"\n{SESSIONS} concurrent adaptive sessions, {len(waits)} waits from an answer to the "
-        f"next trial's clips ready to play (rendering on, {RENDER_WORKERS} workers, 320x240): "
-        f"median {statistics.median(waits):.0f} ms, p95 {p95:.0f} ms, max {waits[-1]:.0f} ms"
+        f"\n{SESSIONS} concurrent adaptive sessions (rendering on, {RENDER_WORKERS} workers, "
+        f"320x240), {len(waits)} waits from an answer to the next trial's clips ready to play: "
+        f"{figures(waits)}"
     )
-    assert waits[-1] <= MAX_WAIT_MS, f"max wait {waits[-1]:.0f} ms"
+    for name, took in parts.items():
+        print(f"  {name + ':':9} {figures(took)}")
+    assert max(waits) <= MAX_WAIT_MS, f"max wait {max(waits):.0f} ms"
+
+
+def epoch_ms(text: str) -> float:
+    return datetime.fromisoformat(text.replace("Z", "+00:00")).timestamp() * 1000
+
+
+def where_it_went(fetches: list, answered: float, shown: float) -> dict[str, float]:
+    """A wait's parts: until the answer was stored (its POST acknowledged), until the state
+    listed the next trial (the server waits there for its clips), until both clips were
+    fetched, and until both were decoded to their first frame."""
+    stored = max(
+        (end for method, url, _, end in fetches if method == "POST" and url.endswith("/responses")),
+        default=answered,
+    )
+    state = max(
+        (end for method, url, _, end in fetches if method == "GET" and "/api/participants/" in url),
+        default=stored,
+    )
+    clips = max((end for _, url, _, end in fetches if url.endswith(".mp4")), default=state)
+    return {
+        "stored": stored - answered,
+        "state": state - stored,
+        "clips": clips - state,
+        "decoded": shown - clips,
+    }
+
+
+def figures(values: list[float]) -> str:
+    ordered = sorted(values)
+    p95 = ordered[max(0, round(0.95 * len(ordered)) - 1)]
+    return f"median {statistics.median(ordered):.0f} ms, p95 {p95:.0f} ms, max {ordered[-1]:.0f} ms"
