@@ -181,7 +181,7 @@ window.fetch = async function (url, options = {}) {
 };
 """
 # Where a page is: its screen and its trial's phase.
-PHASE = "() => [document.body.dataset.screen, document.body.dataset.phase]"
+PHASE = "() => [document.body?.dataset.screen, document.body?.dataset.phase]"
 # The page's requests, their times as epoch milliseconds (as the ISO stamps of its answers).
 FETCHED = """window.__fetches.map(([method, url, start, end]) => {
   const origin = performance.timeOrigin;
