@@ -103,6 +103,7 @@ def test_the_alternatives_are_in_design_order_with_their_files():
     assert a == {"name": a["stimulus"], "file": f"{a['stimulus']}.mp4", "stimulus": a["stimulus"],
                  "make": None}  # fmt: skip
     assert trial.stimulus == f"{a['stimulus']}~{b['stimulus']}"
+    assert trial.to_dict()["alternatives"] == (a, b) and trial.to_dict()["order"] == trial.order
     files = {f"{s}": f"{s}.mp4" for s in (a["stimulus"], b["stimulus"])}
     assert clip_files(trial, files) == [f"{s}.mp4" for s in shown(trial)]
 
@@ -138,6 +139,18 @@ def test_one_order_per_pair_without_counterbalance_half_ab_half_ba(seed):
     trials = main(design, seed)
     assert len(trials) == 12 and len({t.stimulus for t in trials}) == 12
     assert Counter(t.order for t in trials) == {"ab": 6, "ba": 6}
+
+
+def test_an_odd_number_of_pairs_leaves_either_order_one_more():
+    ids = ["model-9-photoreal-1", "SL-9-photoreal-1", "AL-9-photoreal-1"]
+    pairs = [[ids[0], ids[1]], [ids[0], ids[2]], [ids[1], ids[2]]]
+    design = choice_design(pairs={"list": pairs, "counterbalance": False})
+    counts = {
+        tuple(sorted(Counter(t.order for t in main(design, seed)).values())) for seed in range(20)
+    }
+    assert counts == {(1, 2)}
+    more = {Counter(t.order for t in main(design, seed)).most_common(1)[0][0] for seed in range(20)}
+    assert more == {"ab", "ba"}
 
 
 def test_without_counterbalance_the_order_of_a_pair_varies_across_seeds():
@@ -212,6 +225,7 @@ def test_rating_designs_keep_their_trials_plain():
     [trial] = schedule(design, 1)
     assert trial.alternatives is None and trial.order is None
     assert clip_files(trial, {"s": "s.mp4"}) == ["s.mp4"]
+    assert set(trial.to_dict()) == {"index", "block", "stimulus", "levels", "practice", "catch"}
 
 
 def test_the_2afc_example_validates_and_asks_every_two_profiles_in_40_trials():
