@@ -13,12 +13,13 @@ procedure has stopped no trial follows, and the session can complete.
 from __future__ import annotations
 
 import random
-from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Protocol
 
 from perceptlab.analysis import QuestPlus, Staircase
 from perceptlab.server.design.adaptive import alternative_make, clip_file
 from perceptlab.server.design.choice import Procedure
+from perceptlab.server.design.schedule import shown_alternatives
 from perceptlab.server.design.schema import Design
 from perceptlab.server.store.models import Participant, Response, Trial
 from sqlalchemy import func, select
@@ -36,9 +37,14 @@ class ClipOrder:
     make: dict
 
 
-# Told, once a trial is created, the clips it plays and those the trial after it may play
-# (the server's renderer: `adaptive_clips.py`).
-Ahead = Callable[[Design, list[ClipOrder], list[ClipOrder]], None]
+class ClipService(Protocol):
+    """The clips of adaptive trials as the server has them (`adaptive_clips.AdaptiveClips`)."""
+
+    def order(self, design: Design, clips: list[ClipOrder], ahead: list[ClipOrder]) -> None:
+        """A trial was created: render its clips, and ahead those the next one may play."""
+
+    def seconds(self, design: Design, file: str) -> float | None:
+        """How long the clip plays (None if unknown)."""
 
 
 @dataclass
@@ -105,9 +111,7 @@ def method_of(procedure: Procedure) -> Staircase | QuestPlus:
 
 def chosen_alternative(trial: Trial, value: float) -> str:
     """The name of the alternative chosen by answering `value` (1: the one shown first)."""
-    a, b = trial.alternatives
-    first, second = (a, b) if trial.order == "ab" else (b, a)
-    return (first if int(value) == 1 else second)["name"]
+    return shown_alternatives(trial)[int(value) - 1]["name"]
 
 
 def is_yes(procedure: Procedure, trial: Trial, value: float) -> bool:
@@ -254,9 +258,7 @@ def pending(session: Session, participant: Participant, design: Design) -> Pendi
     trial = state.pending
     if trial is None:
         return None
-    shown = trial_clips(trial)
-    if trial.order == "ba":
-        shown.reverse()
+    shown = [ClipOrder(a["file"], a["make"]) for a in shown_alternatives(trial)]
     return Pending(trial.index, shown, _ahead(state, state.tracks[trial.procedure], design))
 
 
