@@ -22,7 +22,7 @@ from perceptlab.server.design.choice import Procedure
 from perceptlab.server.design.schedule import shown_alternatives
 from perceptlab.server.design.schema import Design
 from perceptlab.server.store.models import Participant, Response, Trial
-from sqlalchemy import func, select
+from sqlalchemy import select
 from sqlalchemy.orm import Session
 
 ORDERS = ("ab", "ba")  # which alternative is shown first
@@ -68,6 +68,13 @@ class Progress:
     pending: Trial | None  # the adaptive trial created but not answered yet
     last: str | None  # the procedure of the last adaptive trial
     block: int  # the block adaptive trials are in: the one after the scheduled trials'
+    scheduled: int  # the trials scheduled at the start (practice, fixed pairs)
+    count: int  # every trial created so far: the next one's index
+
+    def max_trials(self, design: Design) -> int:
+        """The most trials the session can have: its scheduled ones and every procedure's
+        trial limit."""
+        return self.scheduled + design.adaptive.max_trials
 
     @property
     def running(self) -> list[Track]:
@@ -120,16 +127,20 @@ def is_yes(procedure: Procedure, trial: Trial, value: float) -> bool:
 
 
 def progress(session: Session, participant: Participant, design: Design) -> Progress:
-    """Replay the participant's answered adaptive trials through their procedures."""
+    """Replay the participant's answered adaptive trials through their procedures (one query
+    of the participant's trials and answers)."""
     tracks = {p.name: Track(p, method_of(p)) for p in design.adaptive.procedures}
     rows = session.execute(
         select(Trial, Response.value)
         .outerjoin(Response, Response.trial_id == Trial.id)
-        .where(Trial.participant_id == participant.id, Trial.procedure.is_not(None))
+        .where(Trial.participant_id == participant.id)
         .order_by(Trial.index)
     ).all()
     pending, last = None, None
+    scheduled = [trial for trial, _ in rows if trial.procedure is None]
     for trial, value in rows:
+        if trial.procedure is None:
+            continue
         track = tracks[trial.procedure]
         track.trials += 1
         last = trial.procedure
@@ -141,12 +152,8 @@ def progress(session: Session, participant: Participant, design: Design) -> Prog
             track.method.update(yes)
         else:
             track.method.update(trial.x, yes)
-    fixed = session.scalar(
-        select(func.max(Trial.block)).where(
-            Trial.participant_id == participant.id, Trial.procedure.is_(None)
-        )
-    )
-    return Progress(tracks, pending, last, block=(fixed or 0) + 1)
+    block = max((trial.block for trial in scheduled), default=0) + 1
+    return Progress(tracks, pending, last, block, len(scheduled), len(rows))
 
 
 def start_procedures(
@@ -156,17 +163,16 @@ def start_procedures(
     trials); nothing for a design without `adaptive`."""
     if design.adaptive is None:
         return
-    next_trial(session, participant, design, index)
+    next_trial(session, participant, design)  # at `index`: the trials so far are 0..index-1
 
 
-def next_trial(
-    session: Session, participant: Participant, design: Design, index: int
-) -> Created | None:
-    """Add the participant's next adaptive trial at `index` (flushed, not committed); None if
-    one is still unanswered or every procedure has stopped."""
+def next_trial(session: Session, participant: Participant, design: Design) -> Created | None:
+    """Add the participant's next adaptive trial after their last one (flushed, not committed);
+    None if one is still unanswered or every procedure has stopped."""
     state = progress(session, participant, design)
     if state.pending is not None or not state.running:
         return None
+    index = state.count  # trials are numbered 0..n-1
     track = _pick(state, design, participant.seed, index)
     x = track.value
     order = trial_order(participant.seed, track.procedure.name, track.trials)
@@ -252,25 +258,13 @@ class Pending:
     ahead: list[ClipOrder]
 
 
-def pending(session: Session, participant: Participant, design: Design) -> Pending | None:
+def pending(state: Progress, design: Design) -> Pending | None:
     """The participant's unanswered adaptive trial (None if there is none)."""
-    state = progress(session, participant, design)
     trial = state.pending
     if trial is None:
         return None
     shown = [ClipOrder(a["file"], a["make"]) for a in shown_alternatives(trial)]
     return Pending(trial.index, shown, _ahead(state, state.tracks[trial.procedure], design))
-
-
-def max_trials(session: Session, participant: Participant, design: Design) -> int:
-    """The most trials the session can have: its scheduled ones (practice, fixed pairs) and
-    every procedure's trial limit."""
-    scheduled = session.scalar(
-        select(func.count()).where(
-            Trial.participant_id == participant.id, Trial.procedure.is_(None)
-        )
-    )
-    return scheduled + design.adaptive.max_trials
 
 
 def trial_clips(trial: Trial) -> list[ClipOrder]:

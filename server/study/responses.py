@@ -139,7 +139,9 @@ def _save_checked(
         select(func.count()).select_from(trial).where(trial.participant_id == Participant.id)
     ).scalar_subquery()
     found = session.execute(
-        select(Participant, Trial.id, Trial.procedure, Response, answered, total)
+        select(
+            Participant, Trial.id, Trial.procedure, Trial.alternatives, Response, answered, total
+        )
         .outerjoin(
             Trial, (Trial.participant_id == Participant.id) & (Trial.index == sent.trial_index)
         )
@@ -148,7 +150,7 @@ def _save_checked(
     ).first()
     if found is None:
         raise Refusal("not_found", "token", "no participant has this token")
-    participant, trial_id, procedure, stored, answered, total = found
+    participant, trial_id, procedure, alternatives, stored, answered, total = found
     design = design_of(participant.version_id, session)
     if design.adaptive is None:
         if len(_known) >= _KNOWN_MAX:
@@ -169,7 +171,8 @@ def _save_checked(
         "received_at": utcnow(),
     }
     if procedure is not None:
-        return _save_adaptive(session, token, participant, design, sent, row, clips)
+        played = _playing_time(design, alternatives, clips)
+        return _save_adaptive(session, token, participant, design, sent, row, clips, played)
     try:  # a Core insert: no unit of work and no RETURNING, the row is all known here
         session.execute(insert(Response).values(**row))
         session.commit()
@@ -193,6 +196,7 @@ def _save_adaptive(
     sent: ResponseCreate,
     row: dict,
     clips: ClipService | None,
+    played: float,
 ) -> ResponsePublic:
     """Store the answer to an adaptive trial and create the trial it leads to (if a procedure
     still runs) in one transaction: no answer is stored without its follow-up decided.
@@ -213,12 +217,13 @@ def _save_adaptive(
     try:  # on the session's connection, in its transaction (not an ORM bulk insert)
         if session.connection().execute(statement, params).first() is None:
             return _concurrent_repeat(session, participant, sent, row["trial_id"])
-        if clips is not None:
-            _add_playing_time(session, participant, design, row["trial_id"], clips)
-        index = session.scalar(
-            select(func.max(Trial.index)).where(Trial.participant_id == participant.id)
-        )
-        created = next_trial(session, participant, design, index + 1)
+        if played:  # the answered trial's clips count in the session's minimum playing time
+            session.execute(
+                update(Participant)
+                .where(Participant.id == participant.id)
+                .values(min_seconds=func.coalesce(Participant.min_seconds, 0.0) + played)
+            )
+        created = next_trial(session, participant, design)
         session.commit()
     except IntegrityError:
         return _concurrent_repeat(session, participant, sent, row["trial_id"])
@@ -233,19 +238,12 @@ def _save_adaptive(
     )
 
 
-def _add_playing_time(
-    session: Session, participant: Participant, design: Design, trial_id: int, clips: ClipService
-) -> None:
-    """Count the answered trial's clips in the session's minimum playing time
-    (`completion.py`): an adaptive trial's clips are known only once it is created."""
-    alternatives = session.scalar(select(Trial.alternatives).where(Trial.id == trial_id))
-    played = sum(clips.seconds(design, alternative["file"]) or 0.0 for alternative in alternatives)
-    if played:
-        session.execute(
-            update(Participant)
-            .where(Participant.id == participant.id)
-            .values(min_seconds=func.coalesce(Participant.min_seconds, 0.0) + played)
-        )
+def _playing_time(design: Design, alternatives: list[dict], clips: ClipService | None) -> float:
+    """Seconds an adaptive trial's clips play (`completion.py` counts them once answered: they
+    are known only once the trial is created)."""
+    if clips is None:
+        return 0.0
+    return sum(clips.seconds(design, alternative["file"]) or 0.0 for alternative in alternatives)
 
 
 def _concurrent_repeat(

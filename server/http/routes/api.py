@@ -15,7 +15,7 @@ from perceptlab.server.design.schema import Design
 from perceptlab.server.http.deps import AsParticipantDep, DbDep, RegistryDep, ServedDep, Token
 from perceptlab.server.http.page_config import PageConfig, page_config
 from perceptlab.server.store.models import Participant
-from perceptlab.server.study.adaptive import Pending, max_trials, pending
+from perceptlab.server.study.adaptive import Pending, pending, progress
 from perceptlab.server.study.adaptive_clips import AdaptiveClips
 from perceptlab.server.study.clips import ClipLibrary
 from perceptlab.server.study.heartbeat import beat
@@ -126,9 +126,10 @@ def _adaptive(
     """Mark an adaptive session's reply as such; its trial due, whose clips it waits for."""
     if design.adaptive is None:
         return None
+    state = progress(session, participant, design)
     reply.adaptive = True
-    reply.max_trials = max_trials(session, participant, design)
-    return pending(session, participant, design)
+    reply.max_trials = state.max_trials(design)
+    return pending(state, design)
 
 
 @router.get("/participants/{token}/config", response_model=PageConfig)
