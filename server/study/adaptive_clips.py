@@ -136,7 +136,8 @@ class AdaptiveClips:
             raise Refusal(
                 "unavailable", "clips", "the next clips could not be prepared", retry_after=1
             ) from None
-        names = await asyncio.to_thread(lambda: [library.name(clip.file) for clip in due.shown])
+        # A stat each (a clip is hashed once, when first named): no thread hop for that.
+        names = [library.name(clip.file) for clip in due.shown]
         if MISSING in names:
             raise Refusal("not_found", "clips", "a clip of the next trial is not on disk")
         for trial in state.trials:
