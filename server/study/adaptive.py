@@ -177,8 +177,10 @@ def next_trial(session: Session, participant: Participant, design: Design) -> Cr
     x = track.value
     order = trial_order(participant.seed, track.procedure.name, track.trials)
     alternatives = [
-        _alternative(track.procedure, alternative, x, design)
-        for alternative in track.procedure.alternatives
+        {"name": alternative.name, "file": clip.file, "stimulus": None, "make": clip.make}
+        for alternative, clip in zip(
+            track.procedure.alternatives, clip_orders(track.procedure, x, design), strict=True
+        )
     ]
     trial = Trial(
         participant_id=participant.id,
@@ -217,16 +219,6 @@ def _pick(state: Progress, design: Design, seed: int, index: int) -> Track:
     return next(state.tracks[name] for name in turn if state.tracks[name].value is not None)
 
 
-def _alternative(procedure: Procedure, alternative, x: float, design: Design) -> dict:
-    make = alternative_make(procedure, alternative, x)
-    return {
-        "name": alternative.name,
-        "file": clip_file(make, design.clips),
-        "stimulus": None,
-        "make": make,
-    }
-
-
 def clip_orders(procedure: Procedure, x: float, design: Design) -> list[ClipOrder]:
     """The two clips of the procedure's trial at `x`."""
     orders = []
@@ -241,11 +233,8 @@ def start_clips(design: Design) -> list[ClipOrder]:
     the first trials of new sessions are ready."""
     if design.adaptive is None:
         return []
-    return [
-        clip
-        for procedure in design.adaptive.procedures
-        for clip in clip_orders(procedure, method_of(procedure).value, design)
-    ]
+    starts = [(procedure, method_of(procedure).value) for procedure in design.adaptive.procedures]
+    return [clip for p, x in starts if x is not None for clip in clip_orders(p, x, design)]
 
 
 @dataclass(frozen=True)
