@@ -11,10 +11,12 @@ trial n minus responded_at of trial n - 1, both stamped by the page): at most 1 
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import hashlib
 import io
 import json
+import os
 import random
 import shutil
 import statistics
@@ -43,6 +45,7 @@ RENDER_WORKERS = "2"
 # Participants arrive one after another (not all in the same instant): 20 sessions started
 # within 10 s, each lasting about 40 s, so all 20 run at once for most of the test.
 ARRIVAL_S = 0.5
+BROWSER_NICE = 15  # the browsers' priority (`nice`): behind the server's
 
 
 def serve(database_url: str, tmp_path: Path):
@@ -214,7 +217,7 @@ def test_twenty_concurrent_adaptive_sessions_wait_at_most_a_second_for_their_cli
         done: set[int] = set()
         start = time.monotonic()
         arrivals = [start + number * ARRIVAL_S for number in range(SESSIONS)]
-        opened = 0
+        opened, reniced = 0, 0.0
         # One step for each page when it is due, as a quick person would take it: Enter on the
         # consent and the instructions, Space once the clips are ready, the answer 300-600 ms
         # after answering opened.
@@ -224,6 +227,9 @@ def test_twenty_concurrent_adaptive_sessions_wait_at_most_a_second_for_their_cli
             if opened < SESSIONS and now >= arrivals[opened]:
                 pages[opened].goto(f"{busy_server.url}/e/{SLUG}", wait_until="commit")
                 opened += 1
+            if now >= reniced + 1:  # Chromium sets its renderers' priority as it starts them
+                behind_the_server()
+                reniced = now
             for number, page in enumerate(pages[:opened]):
                 if number in done:
                     continue
@@ -272,11 +278,37 @@ def test_twenty_concurrent_adaptive_sessions_wait_at_most_a_second_for_their_cli
     print(
         f"\n{SESSIONS} concurrent adaptive sessions (rendering on, {RENDER_WORKERS} workers, "
         f"320x240), {len(waits)} waits from an answer to the next trial's clips ready to play: "
-        f"{figures(waits)}"
+        f"{figures(waits)} (load average {os.getloadavg()[0]:.1f})"
     )
     for name, took in parts.items():
         print(f"  {name + ':':9} {figures(took)}")
     assert max(waits) <= MAX_WAIT_MS, f"max wait {max(waits):.0f} ms"
+
+
+def behind_the_server() -> None:
+    """Put this test's Chromium processes behind the server on the CPU. The 20 browsers stand
+    for 20 participants' own computers; here they share the server's cores, and their video
+    decoding should not be counted as the server's delay. (What the page itself does, fetching
+    and decoding the clips, is still in the wait, only slower.)"""
+    mine = os.getpid()
+    parents = {}
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)
+        except OSError:
+            continue
+        name = fields[0].split("(", 1)[1]
+        parents[int(stat.parent.name)] = (int(fields[1].split()[1]), name)
+    for pid, (_, name) in parents.items():
+        if "chrom" not in name:
+            continue
+        ancestor = pid
+        while ancestor in parents and ancestor != mine:
+            ancestor = parents[ancestor][0]
+        if ancestor == mine:  # every thread: on Linux a priority is a thread's
+            for task in Path(f"/proc/{pid}/task").glob("*"):
+                with contextlib.suppress(OSError, ValueError):
+                    os.setpriority(os.PRIO_PROCESS, int(task.name), BROWSER_NICE)
 
 
 def epoch_ms(text: str) -> float:
