@@ -145,6 +145,10 @@ def test_an_adaptive_session_by_keyboard_follows_the_observer_to_the_end(page, a
         page.keyboard.press("Space")
         page.wait_for_selector(f"body[data-trial='{index}'][data-phase='answering']")
         page.keyboard.press(keys[position][index % 2])
+        if index == 0:  # "Stop and withdraw" while the next trial is made, then go on
+            page.click("#withdraw-open")
+            wait_screen(page, "withdraw")
+            page.keyboard.press("Enter")
         index += 1
     assert index == 10  # both staircases ran their 5 trials
     assert page.inner_text("#completion-code")

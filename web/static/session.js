@@ -421,15 +421,17 @@ async function runTrialAt(index, notice = "") {
   advance(index + 1);
 }
 
-// The next trial of an adaptive session exists once this answer is stored: wait for it.
+// The next trial of an adaptive session exists once this answer is stored: wait for it (unless
+// the participant opens "Stop and withdraw" meanwhile: going on from there waits again).
 async function nextAdaptive(signal) {
   $("prompt").textContent = t("choice.next");
   const fresh = await settled(session, api).catch((error) => {
     fail(t("error.resume", { message: error.message }));
     return null;
   });
-  if (!fresh || session.stopped || signal.aborted) return;
+  if (!fresh || session.stopped) return;
   session.state = fresh;
+  if (signal.aborted) return;
   if (fresh.completed || fresh.next_index === null) return finish();
   advance(fresh.next_index);
 }
@@ -627,6 +629,11 @@ function askWithdraw() {
 
 function cancelWithdraw() {
   const back = session.withdrawFrom;
+  if (back === "trial" && session.state.adaptive && !session.state.trials[session.position]) {
+    show("trial"); // an adaptive session's next trial did not exist yet
+    session.abort = new AbortController();
+    return nextAdaptive(session.abort.signal);
+  }
   if (back === "trial") return runTrialAt(session.position);
   show(back);
 }
