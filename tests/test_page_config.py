@@ -6,13 +6,14 @@ from __future__ import annotations
 import json
 import re
 import uuid
+from pathlib import Path
 
 import pytest
 from fastapi.testclient import TestClient
 from perceptlab.server.config import Settings
 from perceptlab.server.design.loading import load_design
 from perceptlab.server.http.app import create_app
-from perceptlab.server.http.page_config import PageConfig
+from perceptlab.server.http.page_config import PageConfig, page_config
 
 EMBEDDED = re.compile(r'<script type="application/json" id="config">(.*?)</script>', re.S)
 
@@ -109,3 +110,17 @@ def test_the_openapi_schema_documents_both_config_routes(client):
     documented = schema["components"]["schemas"]["PageConfig"]
     assert set(documented["required"]) == set(PageConfig.model_fields)
     assert documented["properties"]["scale"]["discriminator"]["propertyName"] == "type"
+
+
+def test_a_choice_design_says_how_to_play_both_clips_and_answer():
+    """The keys line of a choice design: the start key plays both clips, then 1 or F chooses the
+    first and 2 or J the second; its practice trials are its practice pairs (here one pair of
+    two practice stimuli)."""
+    path = Path(__file__).parent / "designs" / "choice-test.yaml"
+    config = page_config(load_design(path, check_files=False).design, 1)
+    assert config.trial == "choice" and config.practice_trials == 1
+    assert config.texts.keys_html == (
+        "You start with 1 practice trials. On each trial press <kbd>Space</kbd> to play both "
+        "clips; then press <kbd>1</kbd> or <kbd>F</kbd> for the first, <kbd>2</kbd> or "
+        "<kbd>J</kbd> for the second."
+    )

@@ -12,6 +12,7 @@ from typing import Literal
 
 from markupsafe import Markup
 from perceptlab.server.design.choice import Choice
+from perceptlab.server.design.pairs import practice_count
 from perceptlab.server.design.participation import DeviceClass
 from perceptlab.server.design.questions import Question
 from perceptlab.server.design.schema import Calibration, Design, NamedScale, Playback, Scale
@@ -85,7 +86,7 @@ def page_config(design: Design, version: int) -> PageConfig:
         trial=design.trial,
         choice=design.choice_options if design.trial == "choice" else None,
         playback=design.playback,
-        practice_trials=len(design.practice.stimuli),
+        practice_trials=practice_count(design),
         calibration=design.calibration,
         clip_width=design.clips.width,
         clip_height=design.clips.height,
@@ -119,7 +120,7 @@ def _end_message(design: Design, t: Texts) -> str:
 def _keys_html(design: Design, t: Texts) -> Markup:
     """How a trial is played and answered, with the keys in <kbd> (the page puts the touch
     wording in its place on a touch screen)."""
-    practice = len(design.practice.stimuli)
+    practice = practice_count(design)
     first = Markup("{} ").format(t("keys.practice", count=practice)) if practice else ""
     if design.trial == "choice":
         answer = {"first": "1", "f": "F", "second": "2", "j": "J"}
