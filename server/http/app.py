@@ -16,6 +16,7 @@ from perceptlab.server.http.routes import admin, api, pages, people
 from perceptlab.server.http.security import install_security
 from perceptlab.server.store.db import Database, make_engine
 from perceptlab.server.store.migrate import is_current
+from perceptlab.server.study.adaptive_clips import AdaptiveClips
 from perceptlab.server.study.registry import Registry
 from perceptlab.server.study.rendering import Renderer
 
@@ -29,6 +30,7 @@ async def lifespan(app: FastAPI) -> AsyncIterator[None]:
     registry = app.state.registry
     if any((s := registry.get(slug)) and s.design.adaptive for slug in registry.slugs()):
         app.state.renderer.start()  # loading takes seconds: not in the first participant's wait
+    AdaptiveClips(app.state.renderer, registry).order_starts()  # the first trials' clips
     try:
         async with watching(app):
             yield

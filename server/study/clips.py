@@ -14,7 +14,9 @@ hash rather than an HMAC of version and stimulus under a per-installation secret
   with no secret to keep and share. (Per-participant aliases would defeat caching.)
 
 Only the files a design names (stimuli, practice and catch trials, of every stored version) are
-served; the folder's ``manifest.csv``, the curve CSVs and any other file are not.
+served, and the grid of its adaptive procedures' clips (`design.adaptive.grid_clips`); the
+folder's ``manifest.csv``, the curve CSVs and any other file are not. An adaptive clip may be
+missing when the design is loaded: it is rendered when a session needs it.
 """
 
 from __future__ import annotations
@@ -28,6 +30,7 @@ from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
 
+from perceptlab.server.design.adaptive import FOLDER, grid_clips
 from perceptlab.server.design.schema import Design
 
 log = logging.getLogger("perceptlab")
@@ -66,8 +69,10 @@ class Clip:
 
 
 def design_files(design: Design) -> list[str]:
-    """Every clip file a design names: its stimuli, practice and catch trials."""
-    return sorted({stimulus.file for stimulus in design.every_stimulus})
+    """Every clip file a design names: its stimuli, practice and catch trials, and every clip
+    its adaptive procedures can ask for."""
+    named = design.every_stimulus + grid_clips(design)
+    return sorted({stimulus.file for stimulus in named})
 
 
 class ClipLibrary:
@@ -82,12 +87,26 @@ class ClipLibrary:
         self._by_file: dict[str, Clip] = {}
         self._by_name: dict[str, Clip] = {}
         self._lock = threading.Lock()
+        # Adaptive clips missing when added: another server process may render one, whose
+        # name a page then asks this one for (`find`).
+        self._later: set[str] = set()
 
     def add(self, files: Iterable[str]) -> list[str]:
         """Serve these design files; return (and log) those missing on disk, not served."""
         missing = [file for file in files if self.current(file) is None]
+        adaptive = [file for file in missing if file.startswith(f"{FOLDER}/")]
+        with self._lock:
+            self._later.update(adaptive)
         for file in missing:
-            log.warning("clip file not found, not served: %s", self.root / file)
+            if not file.startswith(f"{FOLDER}/"):
+                log.warning("clip file not found, not served: %s", self.root / file)
+        if adaptive:  # expected where clips are rendered on demand: one line, not one per clip
+            log.info(
+                "%d adaptive clip(s) not built yet in %s: rendered when needed "
+                "(with rendering off, `perceptlab stimuli build` builds them)",
+                len(adaptive),
+                self.root / FOLDER,
+            )
         return missing
 
     def name(self, file: str) -> str:
@@ -98,10 +117,22 @@ class ClipLibrary:
     def find(self, name: str) -> Clip | None:
         """The clip published as `name`, if a design names it and its content still has it."""
         known = self._by_name.get(name)
+        if known is None and self._later:
+            self._catch_up()
+            known = self._by_name.get(name)
         if known is None:
             return None
         clip = self.current(known.file)
         return clip if clip is not None and clip.name == name else None
+
+    def _catch_up(self) -> None:
+        """Name the adaptive clips rendered since they were added (here or by another
+        process); each is hashed once, when it first appears."""
+        with self._lock:
+            later = list(self._later)
+        appeared = [file for file in later if self.current(file) is not None]
+        with self._lock:
+            self._later.difference_update(appeared)
 
     def seconds(self, file: str) -> float | None:
         clip = self.current(file)
