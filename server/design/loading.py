@@ -139,7 +139,7 @@ def _schema_problems(error: ValidationError, positions: Positions) -> list[Probl
 
 
 def _is_tag(part: object) -> bool:
-    return part in ("likert", "slider")
+    return part in ("likert", "slider", "staircase", "quest", "rating-model", "choice-model")
 
 
 def _where(loc: tuple, positions: Positions) -> Position:

@@ -13,6 +13,7 @@ from typing import Annotated, Any, Literal
 
 from perceptlab.server.design.choice import Adaptive, Choice, Pairs
 from perceptlab.server.design.participation import ParticipantOptions
+from perceptlab.server.design.simulation import Simulate, SimulateModel  # noqa: F401 (re-exported)
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
 SLUG_PATTERN = r"^[a-z0-9][a-z0-9-]{0,62}$"
@@ -283,23 +284,6 @@ class Analysis(Strict):
         return self
 
 
-class Simulate(Strict):
-    """The ratings simulated participants give (`perceptlab simulate`, `perceptlab power`).
-
-    A trial's expected rating is `intercept` plus, for each entry of `effects`, the offset of
-    the trial's levels: the key is a factor (`profile`) or an interaction (`profile:character`),
-    the value maps a level (`model`) or a combination of levels in the key's order
-    (`model:SD`) to its offset on the rating scale; a level left out has offset 0. Each
-    participant adds a random intercept (SD `participant_sd`), each trial a residual (SD
-    `residual_sd`); the sum is clipped to the scale and rounded to a point (or a slider step).
-    """
-
-    intercept: float
-    effects: dict[str, dict[str, float]] = Field(default_factory=dict)
-    participant_sd: float = Field(0.5, ge=0, le=1000)
-    residual_sd: float = Field(1.0, ge=0, le=1000)
-
-
 class Design(Strict, ParticipantOptions):
     """An experiment design, as read from one YAML file (the participant's side of it:
     `participation.py`)."""
@@ -346,7 +330,7 @@ class Design(Strict, ParticipantOptions):
         default_factory=list
     )
     assignment: Assignment = Assignment()
-    simulate: Simulate | None = None
+    simulate: SimulateModel | None = None
 
     @model_validator(mode="after")
     def _stimuli_source(self) -> Design:
