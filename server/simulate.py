@@ -12,7 +12,12 @@ participant's own design version (the page config at `GET /api/e/{slug}/config`,
 like a person: from the model of `study/simulated_ratings.py`, its own random intercept plus
 residual noise. Trials hide their levels from the participant API, so a bot recognises each clip
 as a person does, by its content: a clip's published name is the hash of its bytes, which the
-bot matches against the design's clip files. A catch trial gets its instructed answer.
+bot matches against the design's clip files. A catch trial gets its instructed answer. A choice
+trial's two clips are recognised the same way (`study/simulated_choices.py`: which procedure's
+alternatives at which x, or which stimuli of a pair) and the bot chooses a position, 1 or 2,
+from the choice model of `simulate:` (an observer's psychometric function, Bradley-Terry
+worths), or at random without one. An adaptive session's trials are created one at a time:
+the bot asks for the session again after each answer, until no new trial comes.
 
 Every bot reports playback as the page does (when the trial appeared, when the clip ended and
 the rating opened, when it answered), so the analysis's "rated a clip that had not played to its
@@ -72,6 +77,8 @@ class Run:
     )
     clips: dict[str, Seen] = field(default_factory=dict)  # by published name (with a model)
     model: Any = None  # simulated_ratings.RatingModel, or None: random ratings
+    choices: Any = None  # simulated_choices.ChoiceClips of a choice design (with its file)
+    chooser: Any = None  # simulated_choices.ChoiceModel, or None: random choices
     realtime: bool = False
 
 
@@ -178,7 +185,13 @@ def _use_model(run: Run, design_file: Path) -> None:
 
     loaded = load_design(design_file, check_files=False)
     run.clips = recognised_clips(loaded.design, loaded.clip_dir)
-    if loaded.design.simulate is not None:
+    if loaded.design.trial == "choice":
+        from perceptlab.server.study.simulated_choices import ChoiceClips, ChoiceModel
+
+        run.choices = ChoiceClips(loaded.design, loaded.clip_dir)
+        if loaded.design.simulate is not None:
+            run.chooser = ChoiceModel.of(loaded.design)
+    elif loaded.design.simulate is not None:
         run.model = RatingModel.of(loaded.design)
 
 
@@ -221,21 +234,33 @@ async def _take_part(run: Run, rng: random.Random) -> bool:
     token = state["token"]
     scale, named = await _scale_of(run, token, state["version"])
     done = set(state["answered"])
-    offset = run.model.participant(rng) if run.model is not None else 0.0
-    for trial in state["trials"]:
-        if trial["index"] in done:
-            continue
-        if run.think_ms:
-            await asyncio.sleep(rng.uniform(0.5, 1.5) * run.think_ms / 1000)
-        if _stopping(run):
-            return False
-        seen = run.clips.get(trial["clip_url"].rsplit("/", 1)[-1])
-        value = _answer(run, seen, scale, offset, rng)
-        # With several scales `value` is the first's; the others get random ratings.
-        scales = named and {
-            s["name"]: value if at == 0 else rating(s, rng) for at, s in enumerate(named)
-        }
-        await _respond(run, token, trial["index"], value, seen, rng, scales)
+    model = run.chooser or run.model
+    offset = model.participant(rng) if model is not None else 0.0
+    while True:
+        new = [trial for trial in state["trials"] if trial["index"] not in done]
+        if not new:
+            break
+        for trial in new:
+            if run.think_ms:
+                await asyncio.sleep(rng.uniform(0.5, 1.5) * run.think_ms / 1000)
+            if _stopping(run):
+                return False
+            if trial.get("clip_urls"):
+                value, seen = _choice(run, trial["clip_urls"], offset, rng)
+                scales = None
+            else:
+                seen = run.clips.get(_name(trial["clip_url"]))
+                value = _answer(run, seen, scale, offset, rng)
+                # With several scales `value` is the first's; the others get random ratings.
+                scales = named and {
+                    s["name"]: value if at == 0 else rating(s, rng) for at, s in enumerate(named)
+                }
+            await _respond(run, token, trial["index"], value, seen, rng, scales)
+            done.add(trial["index"])
+        if not state.get("adaptive"):
+            break
+        # the next adaptive trial is created by the answer; the reply waits for its clips
+        state = (await _request(run, "GET", f"/api/participants/{token}")).json()
     await _request(run, "POST", f"/api/participants/{token}/complete")
     return True
 
@@ -249,6 +274,20 @@ async def _scale_of(
         config = (await _request(run, "GET", f"/api/participants/{token}/config")).json()
         run.scales[version] = (config["scale"], config.get("scales"))
     return run.scales[version]
+
+
+def _name(url: str) -> str:
+    return url.rsplit("/", 1)[-1]
+
+
+def _choice(run: Run, urls: list[str], offset: float, rng: random.Random) -> tuple[int, Seen]:
+    """A choice trial's answer (the position chosen), and the two clips' playing time."""
+    sight = run.choices.recognise([_name(url) for url in urls]) if run.choices else None
+    if run.chooser is not None:
+        value = run.chooser.choose(sight, offset, rng)
+    else:
+        value = rng.choice((1, 2))
+    return value, Seen({}, sight.seconds if sight is not None else 0.0)
 
 
 def _answer(run: Run, seen: Seen | None, scale: dict, offset: float, rng: random.Random):
