@@ -182,6 +182,9 @@ def _parser() -> argparse.ArgumentParser:
         "--include-pilot", action="store_true", help="with SLUG: analyse the pilot sessions too"
     )
     analysis_cli.add_arguments(analyze)
+    analyze.add_argument(
+        "--figures", type=Path, help="with SLUG of a choice design: write its figures (PNG) here"
+    )
     analyze.set_defaults(run=_analyze)
     return parser
 
@@ -513,6 +516,12 @@ def _analyze(args: argparse.Namespace) -> int:
 
     with make_sessionmaker(make_engine(_settings().database_url))() as session:
         screened = screened_data(session, args.slug, include_pilot=args.include_pilot)
+    if screened.design.trial == "choice":  # the choice report, not an ANOVA
+        from perceptlab.server.study.choice_analysis import run_cli
+
+        return run_cli(screened, args)
+    if args.figures:
+        raise ValueError("--figures: only the report of a choice design writes its figures")
     from perceptlab.server.study.analysis_plan import analysis_call, in_design_order
 
     # the design's analysis section, with the flags that were given on top

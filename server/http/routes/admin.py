@@ -262,6 +262,8 @@ async def report(served: ServedDep, db: DbDep, include_pilot: bool = False) -> H
     from perceptlab.server.study.lock import status as lock_status
 
     plan = served.design.analysis
+    if served.design.trial == "choice":  # pairs and procedures: the choice report
+        return await _choice_report(served.design, db, include_pilot)
     if plan is None:
         raise Refusal("not_found", "analysis", "this design declares no analysis section")
     screened = await db.run(_screened, served.design.slug, include_pilot)
@@ -278,6 +280,22 @@ async def report(served: ServedDep, db: DbDep, include_pilot: bool = False) -> H
     except ValueError as error:
         raise Refusal("conflict", "analysis", f"cannot analyse yet: {error}") from None
     return HTMLResponse(page)
+
+
+async def _choice_report(design, db: DbDep, include_pilot: bool) -> HTMLResponse:
+    from perceptlab.server.study.choice_analysis import report_html
+
+    screened = await db.run(_screened, design.slug, include_pilot)
+    if screened.data.empty:
+        raise Refusal("conflict", "analysis", "cannot analyse yet: no responses")
+
+    def analysed() -> str:  # the estimates and figures in a thread, holding no connection
+        return report_html(design, screened.data, stylesheet="/admin/report.css")
+
+    try:
+        return HTMLResponse(await anyio.to_thread.run_sync(analysed))
+    except ValueError as error:
+        raise Refusal("conflict", "analysis", f"cannot analyse yet: {error}") from None
 
 
 @router.get("/e/{slug}", dependencies=[Admin])
