@@ -288,3 +288,4 @@ def public_state(
         calibration=participant.calibration,
         resume_secret=resume_secret,
     )
+
