@@ -288,4 +288,3 @@ def public_state(
         calibration=participant.calibration,
         resume_secret=resume_secret,
     )
-
