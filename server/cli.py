@@ -185,6 +185,12 @@ def _parser() -> argparse.ArgumentParser:
     analyze.add_argument(
         "--figures", type=Path, help="with SLUG of a choice design: write its figures (PNG) here"
     )
+    analyze.add_argument(
+        "--n-boot",
+        type=int,
+        default=None,
+        help="with SLUG of a choice design: bootstrap resamples of the thresholds (default 1000)",
+    )
     analyze.set_defaults(run=_analyze)
     return parser
 
@@ -521,8 +527,8 @@ def _analyze(args: argparse.Namespace) -> int:
         from perceptlab.server.study.choice_analysis import run_cli
 
         return run_cli(screened, args)
-    if args.figures:
-        raise ValueError("--figures: only the report of a choice design writes its figures")
+    if args.figures or args.n_boot is not None:
+        raise ValueError("--figures and --n-boot belong to the report of a choice design")
     from perceptlab.server.study.analysis_plan import analysis_call, in_design_order
 
     # the design's analysis section, with the flags that were given on top

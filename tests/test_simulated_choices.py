@@ -176,3 +176,45 @@ def test_twenty_observers_give_pooled_thresholds_covering_the_declared_ones():
         assert low <= declared + sample <= high, (profile, low, high, sample)
         assert high - low < 1.5  # an interval that says something (SD 0.8 over 20 people)
     assert pooled.loc["model", "threshold"] < pooled.loc["SL", "threshold"]
+
+
+def test_twenty_bots_through_the_server_give_the_declared_thresholds(tmp_path, sqlite_url):
+    """The demo (its clips small, rendered on demand) taken by 20 bots through the HTTP API;
+    `perceptlab analyze` of the stored answers gives pooled thresholds covering the declared
+    ones (seed 7; as above, a 95 % interval may miss for another seed)."""
+    import asyncio
+    import json
+
+    from conftest import LiveServer
+    from perceptlab.server.simulate import simulate
+
+    folder = tmp_path / "experiments"
+    folder.mkdir()
+    text = DEMO.read_text().replace("dir: ../stimuli/clips/blink-duration-2afc", "dir: clips")
+    design_file = folder / DEMO.name
+    design_file.write_text(
+        text.replace("width: 320", "width: 64").replace("height: 240", "height: 48")
+    )
+    server = LiveServer(
+        sqlite_url,
+        folder,
+        PERCEPTLAB_RENDER_WORKERS="2",
+        PERCEPTLAB_RATE_LIMIT_EXEMPT='["127.0.0.1"]',
+    )
+    server.start()
+    try:
+        summary = asyncio.run(
+            simulate(server.url, "blink-duration-2afc", 20, 20, seed=7, design_file=design_file)
+        )
+        assert summary["errors"] == [] and summary["completed"] == 20
+        done = server.cli("analyze", "blink-duration-2afc", "--format", "json", "--n-boot", "200")
+    finally:
+        server.stop()
+    assert done.returncode == 0, done.stderr
+    result = json.loads(done.stdout)
+    assert result["excluded"] == []
+    pooled = {row["profile"]: row for row in result["thresholds"] if row["participant"] == "pooled"}
+    for profile, declared in DECLARED.items():
+        row = pooled[profile]
+        assert row["threshold_ci_low"] <= declared <= row["threshold_ci_high"], row
+    assert len({row["participant"] for row in result["thresholds"]}) == 21  # 20 and pooled

@@ -186,10 +186,11 @@ def run_cli(screened, args) -> int:
     design = screened.design
     if screened.data.empty:
         raise ValueError(f"slug: experiment '{design.slug}' has no responses to analyse yet")
-    result = analysed(design, screened.data)
+    given = {"n_boot": args.n_boot} if getattr(args, "n_boot", None) is not None else {}
+    result = analysed(design, screened.data, **given)
     fmt = getattr(args, "format", "text")
     if fmt == "html":
-        text = report_html(design, screened.data, result)
+        text = report_html(design, screened.data, result, **given)
     elif fmt == "json":
         text = report_json(result, screened.excluded)
     else:
