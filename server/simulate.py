@@ -246,8 +246,11 @@ async def _take_part(run: Run, rng: random.Random) -> bool:
             if _stopping(run):
                 return False
             if trial.get("clip_urls"):
-                value, seen = _choice(run, trial["clip_urls"], offset, rng)
-                scales = None
+                from perceptlab.server.study.simulated_choices import choose
+
+                names = [_name(url) for url in trial["clip_urls"]]
+                value, seconds = choose(run.choices, run.chooser, names, offset, rng)
+                seen, scales = Seen({}, seconds), None
             else:
                 seen = run.clips.get(_name(trial["clip_url"]))
                 value = _answer(run, seen, scale, offset, rng)
@@ -278,16 +281,6 @@ async def _scale_of(
 
 def _name(url: str) -> str:
     return url.rsplit("/", 1)[-1]
-
-
-def _choice(run: Run, urls: list[str], offset: float, rng: random.Random) -> tuple[int, Seen]:
-    """A choice trial's answer (the position chosen), and the two clips' playing time."""
-    sight = run.choices.recognise([_name(url) for url in urls]) if run.choices else None
-    if run.chooser is not None:
-        value = run.chooser.choose(sight, offset, rng)
-    else:
-        value = rng.choice((1, 2))
-    return value, Seen({}, sight.seconds if sight is not None else 0.0)
 
 
 def _answer(run: Run, seen: Seen | None, scale: dict, offset: float, rng: random.Random):

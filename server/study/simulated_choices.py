@@ -156,3 +156,17 @@ class ChoiceModel:
         """The position chosen: 1 (first shown) or 2."""
         p_first = 0.5 if sight is None else self.p_first(sight, offset)
         return 1 if rng.random() < p_first else 2
+
+
+def choose(
+    clips: ChoiceClips | None,
+    model: ChoiceModel | None,
+    names: list[str],
+    offset: float,
+    rng: random.Random,
+) -> tuple[int, float]:
+    """A bot's answer to a choice trial whose clips are published as `names` (the position
+    chosen; at random without a model) and the two clips' playing time."""
+    sight = clips.recognise(names) if clips is not None else None
+    value = model.choose(sight, offset, rng) if model is not None else rng.choice((1, 2))
+    return value, sight.seconds if sight is not None else 0.0

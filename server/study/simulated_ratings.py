@@ -27,6 +27,8 @@ class RatingModel:
     def of(cls, design: Design) -> RatingModel:
         if design.simulate is None:
             raise ValueError(f"design '{design.slug}' declares no simulate: section")
+        if not isinstance(design.simulate, Simulate):  # observer or worths: bots only
+            raise ValueError(f"design '{design.slug}' simulates choices, not ratings")
         return cls(design, design.simulate)
 
     def mean(self, levels: dict[str, str]) -> float:
