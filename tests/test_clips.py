@@ -21,7 +21,12 @@ from perceptlab.server.study.clips import mp4_seconds
 
 from tests.conftest import EXPERIMENTS
 
-THESIS = sorted(path.stem for path in EXPERIMENTS.glob("*.yaml") if path.stem != "demo")
+# the eight thesis designs: not the demo, nor the 2AFC designs (choice trials, not in the thesis)
+THESIS = sorted(
+    path.stem
+    for path in EXPERIMENTS.glob("*.yaml")
+    if path.stem != "demo" and not path.stem.endswith("-2afc")
+)
 NAME = re.compile(r"[0-9a-f]{32}\.mp4")
 
 
