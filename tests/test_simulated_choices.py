@@ -180,8 +180,11 @@ def test_twenty_observers_give_pooled_thresholds_covering_the_declared_ones():
 
 def test_twenty_bots_through_the_server_give_the_declared_thresholds(tmp_path, sqlite_url):
     """The demo (its clips small, rendered on demand) taken by 20 bots through the HTTP API;
-    `perceptlab analyze` of the stored answers gives pooled thresholds covering the declared
-    ones (seed 7; as above, a 95 % interval may miss for another seed)."""
+    `perceptlab analyze` of the stored answers gives pooled thresholds near the declared ones.
+
+    The server draws each session's seed (trial order, interleaving) at random, so this run
+    is not reproducible, and a 95 % interval would miss in one run of twenty: the threshold
+    must be within 3.29 SE (a 99.9 % interval; SE = the 95 % interval's half-width / 1.96)."""
     import asyncio
     import json
 
@@ -219,5 +222,66 @@ def test_twenty_bots_through_the_server_give_the_declared_thresholds(tmp_path, s
     pooled = {row["profile"]: row for row in result["thresholds"] if row["participant"] == "pooled"}
     for profile, declared in DECLARED.items():
         row = pooled[profile]
-        assert row["threshold_ci_low"] <= declared <= row["threshold_ci_high"], row
+        se = (row["threshold_ci_high"] - row["threshold_ci_low"]) / 2 / 1.96
+        assert abs(row["threshold"] - declared) <= 3.29 * se, row
     assert len({row["participant"] for row in result["thresholds"]}) == 21  # 20 and pooled
+
+
+PAIRS_LIVE = """\
+slug: pairs-bots
+title: Pairs of bots
+trial: choice
+factors: [{name: profile, levels: [model, SL, AL]}]
+stimuli:
+  - {id: m1, file: m1.mp4, levels: {profile: model}}
+  - {id: m2, file: m2.mp4, levels: {profile: model}}
+  - {id: s1, file: s1.mp4, levels: {profile: SL}}
+  - {id: s2, file: s2.mp4, levels: {profile: SL}}
+  - {id: a1, file: a1.mp4, levels: {profile: AL}}
+  - {id: a2, file: a2.mp4, levels: {profile: AL}}
+pairs: {compare: profile, counterbalance: true}
+clips: {dir: clips, width: 64, height: 48}
+simulate: {worths: {profile: {model: 4, SL: 2, AL: 1}}}
+"""
+
+
+def test_bots_choosing_by_worths_give_their_bradley_terry_scale(tmp_path, sqlite_url):
+    """20 bots on fixed pairs (3 levels x 2 stimuli, both orders: 12 trials each) choose by
+    the declared worths; the report's Bradley-Terry scale values of the compared factor's
+    levels (AL the reference, 0) are near log(2 / 1) = 0.693 for SL and log(4 / 1) = 1.386
+    for model: within 3.29 Wald SE (a 99.9 % interval; the server's random session seeds
+    make the run irreproducible, and of ten runs' 95 % intervals 2 of 20 missed). 100 bots
+    gave 1.41 [1.22, 1.60] and 0.75 [0.57, 0.92]."""
+    import asyncio
+    import json
+    import math
+
+    pytest.importorskip(
+        "perceptlab.server.study.export_choice", reason="the export of choice trials is not in"
+    )
+    from conftest import LiveServer, build_design_clips
+    from perceptlab.server.simulate import simulate
+
+    folder = tmp_path / "experiments"
+    folder.mkdir()
+    design_file = folder / "pairs-bots.yaml"
+    design_file.write_text(PAIRS_LIVE)
+    build_design_clips(design_file)
+    server = LiveServer(sqlite_url, folder, PERCEPTLAB_RATE_LIMIT_EXEMPT='["127.0.0.1"]')
+    server.start()
+    try:
+        summary = asyncio.run(
+            simulate(server.url, "pairs-bots", 20, 10, seed=6, design_file=design_file)
+        )
+        assert summary["errors"] == [] and summary["completed"] == 20
+        done = server.cli("analyze", "pairs-bots", "--format", "json")
+    finally:
+        server.stop()
+    assert done.returncode == 0, done.stderr
+    result = json.loads(done.stdout)
+    (levels,) = [s for s in result["scales"] if s["what"] == "levels of the compared factor"]
+    scale = {row["item"]: row for row in levels["table"]}
+    assert scale["AL"]["scale"] == 0
+    for item, declared in (("SL", math.log(2)), ("model", math.log(4))):
+        assert abs(scale[item]["scale"] - declared) <= 3.29 * scale[item]["se"], scale[item]
+    assert sum(row["n"] for row in result["pairs"]) == 240
