@@ -8,6 +8,7 @@ from __future__ import annotations
 import random
 from pathlib import Path
 
+import httpx
 import pandas as pd
 import pytest
 from perceptlab.analysis import Staircase, threshold_estimates
@@ -267,7 +268,13 @@ def test_bots_choosing_by_worths_give_their_bradley_terry_scale(tmp_path, sqlite
     design_file = folder / "pairs-bots.yaml"
     design_file.write_text(PAIRS_LIVE)
     build_design_clips(design_file)
-    server = LiveServer(sqlite_url, folder, PERCEPTLAB_RATE_LIMIT_EXEMPT='["127.0.0.1"]')
+    token = "pairs-bots-admin-token-0123456789"
+    server = LiveServer(
+        sqlite_url,
+        folder,
+        PERCEPTLAB_RATE_LIMIT_EXEMPT='["127.0.0.1"]',
+        PERCEPTLAB_ADMIN_TOKEN=token,
+    )
     server.start()
     try:
         summary = asyncio.run(
@@ -275,8 +282,16 @@ def test_bots_choosing_by_worths_give_their_bradley_terry_scale(tmp_path, sqlite
         )
         assert summary["errors"] == [] and summary["completed"] == 20
         done = server.cli("analyze", "pairs-bots", "--format", "json")
+        page = httpx.get(
+            f"{server.url}/admin/e/pairs-bots/report",
+            headers={"Authorization": f"Bearer {token}"},
+            timeout=60,
+        )
     finally:
         server.stop()
+    assert page.status_code == 200, page.text[:300]  # the dashboard's report: the same tables
+    assert "Bradley-Terry scale values: levels of the compared factor" in page.text
+    assert 'href="/admin/report.css"' in page.text and "data:image/png" in page.text
     assert done.returncode == 0, done.stderr
     result = json.loads(done.stdout)
     (levels,) = [s for s in result["scales"] if s["what"] == "levels of the compared factor"]
