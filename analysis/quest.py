@@ -27,6 +27,9 @@ from scipy import special
 from .psychometric import FUNCTIONS, psychometric
 
 _TIE = 1e-9
+# entries of P(yes | x, theta) at most: 16 MB. A replay builds the table on every request;
+# 1e6 entries took 0.1 s to build and 0.03-0.08 s a selection on a loaded 2-core machine
+MAX_TABLE = 2_000_000
 
 
 class QuestPlus:
@@ -106,13 +109,19 @@ class QuestPlus:
         self.function, self.guess = function, float(guess)
         self.stop_trials, self.stop_sd = stop_trials, stop_sd
         self.estimates_lapse = lapses is not None
+        size = self.grid.size * axes[0].size * axes[1].size * axes[2].size
+        if size > MAX_TABLE:
+            raise ValueError(
+                f"the likelihood table (stimulus values x thresholds x slopes x lapses) would "
+                f"have {size} entries, more than {MAX_TABLE}: use coarser grids"
+            )
         t, s, lam = (a.ravel() for a in np.meshgrid(*axes, indexing="ij"))
         self._params = {"threshold": t, "slope": s, "lapse": lam}
         self._like = self._likelihood(self.grid)  # X x parameters: P(yes | x, theta)
         self._log_post = np.zeros(t.size)
         self._post = np.full(t.size, 1.0 / t.size)
         self.trials: list[tuple[float, bool]] = []
-        self._next = self._select(self._post)
+        self._next: float | None = None  # selected on first use (a replay selects once)
 
     @classmethod
     def from_history(cls, history: Iterable[tuple[float, bool]], **params) -> QuestPlus:
@@ -174,13 +183,19 @@ class QuestPlus:
     @property
     def value(self) -> float | None:
         """The x to present next; None once stopped."""
-        return None if self.stopped else self._next
+        if self.stopped:
+            return None
+        if self._next is None:
+            self._next = self._select(self._post)
+        return self._next
 
     def update(self, x: float, yes: bool) -> None:
         """Multiply the posterior by the likelihood of answer ``yes`` at ``x``."""
+        if self.stopped:
+            raise ValueError("the procedure has stopped: it takes no more answers")
         self._log_post, self._post = self._posterior_after(x, bool(yes))
         self.trials.append((float(x), bool(yes)))
-        self._next = self._select(self._post)
+        self._next = None
 
     def after(self, yes: bool) -> float | None:
         """The value after answering ``yes`` at :attr:`value`, without changing state."""

@@ -95,6 +95,8 @@ def test_stops_by_trials_and_by_posterior_sd():
     q = QuestPlus(**PARAMS, stop_trials=5)
     simulate_observer(q, threshold=10, slope=2, rng=1)
     assert len(q.trials) == 5 and q.stopped and q.value is None and q.candidates == ()
+    with pytest.raises(ValueError, match="stopped"):
+        q.update(10, True)
     q = QuestPlus(**PARAMS, stop_sd=0.4)
     history = simulate_observer(q, threshold=10, slope=2, rng=1)
     assert q.estimate()["threshold_sd"] <= 0.4 and q.value is None
@@ -151,5 +153,7 @@ def test_bad_parameters_say_what_is_wrong():
         QuestPlus(grid=[0, 1], thresholds=[1], slopes=[1], function="weibull")
     with pytest.raises(ValueError, match="guess"):
         QuestPlus(**PARAMS, guess=0.5, lapse=0.5)
+    with pytest.raises(ValueError, match="likelihood table .* 20000000 entries"):
+        QuestPlus(grid=range(2000), thresholds=range(2000), slopes=range(1, 6))
     with pytest.raises(ValueError, match="impossible"):
         QuestPlus(grid=[1, 2], thresholds=[1], slopes=[1], guess=0.0).update(-800, True)
