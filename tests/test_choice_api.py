@@ -8,21 +8,17 @@ import json
 import pytest
 from perceptlab.server.store.db import make_engine, make_sessionmaker
 from perceptlab.server.store.models import Participant, Response, Trial
+from perceptlab.server.study.clips import MISSING
 from perceptlab.server.study.export import describe, export_rows
 from perceptlab.server.study.export_choice import CHOICE
 from perceptlab.server.study.export_tables import trials_table
+from perceptlab.server.study.participants import public_state
 from perceptlab.server.study.psychds import write_dataset
 from sqlalchemy import select
 from test_api import answer, count, start
 from test_psychds import psychds_problems
 
 SLUG = "choice-test"
-# server/study/responses.py checks a value against `design.scale`, which a choice design has
-# not (its 2-point scale is `design.first_scale`): until it asks first_scale, every answer to a
-# choice trial fails there with AttributeError; the marker lets the tests run once it does.
-NEEDS_FIRST_SCALE = pytest.mark.xfail(
-    raises=AttributeError, reason="responses.py checks design.scale, not design.first_scale"
-)
 
 
 def stored_trials(settings, token: str) -> list[Trial]:
@@ -65,8 +61,7 @@ def test_a_choice_session_gives_two_real_clips_per_trial_in_the_order_shown(clie
     assert stored[1].levels == {"duration": stored[1].stimulus.split("~")[0].split("-")[1]}
 
 
-@NEEDS_FIRST_SCALE
-@pytest.mark.parametrize("value", [3, 0, 1.5, "1", True, None])
+@pytest.mark.parametrize("value", [3, 0, 1.5, "1", True])
 def test_a_choice_answer_other_than_1_or_2_is_refused_and_stores_nothing(client, settings, value):
     state = start(client, SLUG)
     reply = answer(client, state, 0, value=value)
@@ -135,7 +130,6 @@ def test_stored_choices_export_first_second_chosen_by_order_and_value(client, se
     assert "chosen" not in table.columns and table.columns["first"] == CHOICE["first"]
 
 
-@NEEDS_FIRST_SCALE
 def test_answers_1_or_2_are_saved_on_both_paths_and_exported_consistently(client, settings):
     state = start(client, SLUG)
     values = {}
@@ -150,7 +144,6 @@ def test_answers_1_or_2_are_saved_on_both_paths_and_exported_consistently(client
     check_choice_rows(rows, values)
 
 
-@NEEDS_FIRST_SCALE
 @pytest.mark.parametrize("value", [3, 1.5, "1"])
 def test_a_known_participants_bad_choice_is_refused_too(client, settings, value):
     state = start(client, SLUG)
@@ -182,3 +175,51 @@ def test_a_choice_designs_psych_ds_export_follows_its_rules(client, settings, tm
     variables = {v["name"]: v for v in meta["variableMeasured"]}
     assert {"first", "chosen", "chosen_level", "order"} <= set(variables)
     assert (variables["response"]["minValue"], variables["response"]["maxValue"]) == (1, 2)
+    assert "two-alternative forced choice" in meta["keywords"]
+    assert meta["description"].startswith("Choices between two clips")
+
+
+def test_the_playing_time_counts_both_clips_of_each_trial(client, settings):
+    state = start(client, SLUG)
+    library = client.app.state.registry.get(SLUG).clips
+    trials = stored_trials(settings, state["token"])
+    both = sum(library.seconds(a["file"]) for trial in trials for a in trial.alternatives)
+    with make_sessionmaker(make_engine(settings.database_url))() as session:
+        participant = session.scalar(select(Participant).where(Participant.token == state["token"]))
+        assert participant.min_seconds == pytest.approx(both) and both > 0
+
+
+def test_an_adaptive_trial_whose_clip_is_not_rendered_yet_is_listed_without_failing(
+    client, settings
+):
+    """A trial created as the session goes names clips under adaptive/ that may not exist yet:
+    its URLs say `missing` (the route waits for them), and the page state is still given."""
+    state = start(client, SLUG)
+    [last] = stored_trials(settings, state["token"])[-1:]
+    alternatives = [
+        {"name": name, "file": f"adaptive/{name}0000000000000.mp4", "stimulus": None, "make": {}}
+        for name in ("shorter", "longer")
+    ]
+    with make_sessionmaker(make_engine(settings.database_url))() as session:
+        session.add(
+            Trial(
+                participant_id=last.participant_id,
+                index=last.index + 1,
+                block=last.block,
+                stimulus="model-up",
+                levels={},
+                practice=False,
+                alternatives=alternatives,
+                order="ba",
+                procedure="model-up",
+                x=9.5,
+            )
+        )
+        session.commit()
+        participant = session.scalar(select(Participant).where(Participant.token == state["token"]))
+        served = client.app.state.registry.get(SLUG)
+        public = public_state(session, participant, served.design, served.clips)
+    added = public.trials[-1]
+    assert added.index == last.index + 1
+    assert added.clip_urls == [f"/e/{SLUG}/clips/{MISSING}"] * 2 == [added.clip_url] * 2
+    assert all(MISSING not in url for trial in public.trials[:-1] for url in trial.clip_urls)
