@@ -23,6 +23,7 @@ from perceptlab.server.design.adaptive import alternative_make, clip_file
 from perceptlab.server.design.loading import load_design
 from perceptlab.server.store.db import make_engine
 from perceptlab.server.store.models import Participant, Response, Trial
+from perceptlab.server.study.export import export_rows
 from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 from taking_part import app_client
@@ -69,6 +70,7 @@ title: Adaptive test
 trial: choice
 choice: {{question: "Which blink looked more natural?"}}
 clips: {{dir: clips-{slug}, fps: 30, width: 64, height: 48}}
+factors: [{{name: profile, levels: [model, SL]}}]
 adaptive:
   interleave: {interleave}
   procedures:"""
@@ -145,6 +147,12 @@ def answered_trials(database_url: str, token: str) -> list[tuple[Trial, float]]:
         ).all()
 
 
+def exported(database_url: str, slug: str) -> list[dict]:
+    """The export's rows (one per answer), as `perceptlab export` writes them."""
+    with Session(make_engine(database_url)) as session:
+        return export_rows(session, slug)[1]
+
+
 def position(trial: Trial, name: str) -> int:
     """The position (1 first, 2 second) the alternative `name` was shown at."""
     shown = trial.alternatives if trial.order == "ab" else trial.alternatives[::-1]
@@ -162,10 +170,13 @@ def answer(client, token: str, index: int, value: int, key: str | None = None):
     return client.post(f"/api/participants/{token}/responses", json=body)
 
 
-def run_session(client, database_url: str, slug: str, seed: int, most: int = 18) -> dict:
-    """Start a session and answer it to its end as the simulated observer; the final state."""
+def run_session(
+    client, database_url: str, slug: str, seed: int, most: int = 18, browser: str | None = None
+) -> dict:
+    """Start (or resume) a session and answer it to its end as the simulated observer; the
+    final state."""
     says_yes = observer(seed)
-    state = start(client, slug, uuid.uuid4().hex)
+    state = start(client, slug, browser or uuid.uuid4().hex)
     token = state["token"]
     assert state["adaptive"] is True
     while state["next_index"] is not None:
@@ -191,29 +202,25 @@ def test_two_interleaved_staircases_follow_their_rule_to_the_end(database_url, t
     folder = site(tmp_path, two_staircases())
     with app_client(database_url, folder, render_workers=2) as client:
         state = run_session(client, database_url, "stairs", seed=7)
-    rows = answered_trials(database_url, state["token"])
-    assert rows and all(value is not None for _, value in rows)
-    by_procedure: dict[str, list[tuple[Trial, float]]] = {"model": [], "linear": []}
-    for trial, value in rows:
-        by_procedure[trial.procedure].append((trial, value))
-    assert all(by_procedure.values())  # both ran, interleaved
-    params = {
-        "model": dict(start=8, down=1),
-        "linear": dict(start=12, down=2),
-    }
-    for name, trials in by_procedure.items():
-        stair = Staircase(
-            grid=range(7, 14), up=1, steps=[2, 1], stop_reversals=4, stop_trials=9, **params[name]
-        )
-        for trial, value in trials:
-            assert trial.x == stair.value  # the server's x is the staircase's next value
-            chosen = trial.alternatives[0 if (value == 1) == (trial.order == "ab") else 1]
-            stair.update(chosen["name"] == "shorter")
-            assert trial.levels == {"profile": "model" if name == "model" else "SL"}
-        assert stair.value is None  # and it ran until it stopped
-        orders = [trial.order for trial, _ in trials]
-        assert abs(orders.count("ab") - orders.count("ba")) <= 1  # order balanced
     assert state["completed"] is True
+    rows = exported(database_url, "stairs")
+    assert len(rows) == len(state["trials"])
+    params = {"model": dict(start=8, down=1, profile="model"), "linear": dict(start=12, down=2)}
+    params["linear"]["profile"] = "SL"
+    for name, settings in params.items():
+        mine = [row for row in rows if row["procedure"] == name]
+        assert mine  # both ran, interleaved
+        assert {row["profile"] for row in mine} == {settings.pop("profile")}
+        stair = Staircase(
+            grid=range(7, 14), up=1, steps=[2, 1], stop_reversals=4, stop_trials=9, **settings
+        )
+        for row in mine:
+            assert row["x"] == stair.value  # the server's x is the staircase's next value
+            assert row["yes"] == int(row["chosen"] == "shorter")
+            stair.update(row["yes"] == 1)
+        assert stair.value is None  # and it ran until it stopped
+        orders = [row["order"] for row in mine]
+        assert abs(orders.count("ab") - orders.count("ba")) <= 1  # order balanced
 
 
 def test_a_repeated_answer_and_twenty_concurrent_ones_create_one_next_trial(database_url, tmp_path):
@@ -248,8 +255,8 @@ def test_a_repeated_answer_and_twenty_concurrent_ones_create_one_next_trial(data
 def test_a_quest_session_runs_to_its_end(database_url, tmp_path):
     folder = site(tmp_path, one_quest())
     with app_client(database_url, folder, render_workers=2) as client:
-        state = run_session(client, database_url, "quest", seed=3, most=8)
-    rows = answered_trials(database_url, state["token"])
+        run_session(client, database_url, "quest", seed=3, most=8)
+    rows = exported(database_url, "quest")
     assert len(rows) == 8
     quest = QuestPlus(
         grid=range(7, 14),
@@ -259,10 +266,9 @@ def test_a_quest_session_runs_to_its_end(database_url, tmp_path):
         lapse=0.02,
         stop_trials=8,
     )
-    for trial, value in rows:
-        assert trial.x == quest.value
-        chosen = trial.alternatives[0 if (value == 1) == (trial.order == "ab") else 1]
-        quest.update(trial.x, chosen["name"] == "shorter")
+    for row in rows:
+        assert row["x"] == quest.value  # the server's x is QUEST+'s next value
+        quest.update(row["x"], row["yes"] == 1)
     assert quest.value is None
 
 
@@ -289,6 +295,15 @@ def test_with_rendering_off_the_grid_built_offline_serves_the_same_clips(databas
     assert rendered
     for clip in rendered:  # on demand, the bytes of the offline build
         assert clip.read_bytes() == (off / "clips-stairs" / "adaptive" / clip.name).read_bytes()
+
+    # A grid clip gone while a session runs: its state says so rather than "retry".
+    with app_client(database_url, off, render_workers=0) as client:
+        token = start(client, "stairs", "g" * 20)["token"]
+        for alternative in trial_row(database_url, token, 0).alternatives:
+            (off / "clips-stairs" / alternative["file"]).unlink()
+        gone = client.get(f"/api/participants/{token}")
+        assert gone.status_code == 404, gone.text
+        assert "not built and rendering is off" in gone.json()["detail"][0]["msg"]
 
 
 @pytest.mark.parametrize("interleave", ["cycle"])
@@ -380,3 +395,68 @@ def test_the_clips_the_next_trial_may_play_are_rendered_before_it_is_asked_for(
         while not all(path.is_file() for path in expected) and time.monotonic() < deadline:
             time.sleep(0.1)
         assert [path for path in expected if not path.is_file()] == []
+
+
+MIXED = """slug: mixed
+title: Fixed pairs, then a staircase
+trial: choice
+choice: {question: "Which blink looked more natural?"}
+clips: {dir: clips-mixed, fps: 30, width: 64, height: 48}
+factors: [{name: profile, levels: [model, SL]}]
+stimuli:
+  - {id: m, file: m.mp4, levels: {profile: model}, make: {model: placeholder}}
+  - {id: s, file: s.mp4, levels: {profile: SL}, make: {model: placeholder}}
+practice:
+  stimuli:
+    - {id: pa, file: pa.mp4, make: {model: placeholder}}
+    - {id: pb, file: pb.mp4, make: {model: placeholder}}
+  pairs: [[pa, pb]]
+pairs: {compare: profile, counterbalance: true}
+adaptive:
+  procedures:""" + STAIRCASE.format(name="model", profile="model", start=8, down=1)
+
+
+def test_a_staircase_after_practice_and_fixed_pairs(database_url, tmp_path):
+    folder = site(tmp_path, MIXED)
+    build_design_clips(folder / "mixed.yaml")
+    with app_client(database_url, folder, render_workers=2) as client:
+        state = start(client, "mixed", "m" * 20)
+        token = state["token"]
+        assert state["max_trials"] == 1 + 2 + 9  # practice, both orders of the pair, stop.trials
+        assert [t["index"] for t in state["trials"]] == [0, 1, 2, 3]  # the first adaptive one
+        for index in (0, 1, 2):
+            assert answer(client, token, index, 1).json()["next_index"] == index + 1
+        assert client.post(f"/api/participants/{token}/complete").status_code == 409
+        final = run_session(client, database_url, "mixed", seed=2, most=12, browser="m" * 20)
+    blocks = [(trial.procedure, trial.block) for trial, _ in answered_trials(database_url, token)]
+    assert blocks[:3] == [(None, 0), (None, 1), (None, 1)]
+    assert {block for procedure, block in blocks[3:]} == {2}  # the block after the pairs'
+    assert final["completed"] is True
+
+
+def test_clips_not_ready_are_answered_retry_and_the_start_resumed(
+    sqlite_url, tmp_path, monkeypatch
+):
+    """With no time to wait, a state whose clips are still rendering is a 503 saying so; a
+    start carrying the page's resume secret is too (its retry resumes the same session), a start
+    without one is answered with the trial's clips not named yet (the secret is in that reply)."""
+    from perceptlab.server.study import adaptive_clips
+
+    monkeypatch.setattr(adaptive_clips, "WAIT_S", 0.0)
+    folder = site(tmp_path, two_staircases())
+    with app_client(sqlite_url, folder, render_workers=1) as client:
+        body = {"client_id": "w" * 20, "resume_secret": "s" * 22}
+        first = client.post("/api/e/stairs/participants", json=body)
+        assert first.status_code == 503, first.text
+        assert first.headers["Retry-After"] == "1"
+        assert first.json()["detail"][0]["msg"] == "the next clips are being prepared"
+        bare = client.post("/api/e/stairs/participants", json={"client_id": "v" * 20})
+        assert bare.status_code == 200 and bare.json()["resume_secret"]
+        assert bare.json()["trials"][0]["clip_urls"] is not None
+        monkeypatch.setattr(adaptive_clips, "WAIT_S", 10.0)
+        resumed = client.post("/api/e/stairs/participants", json=body).json()
+        assert "missing" not in " ".join(resumed["trials"][0]["clip_urls"])
+        later = state_of(client, bare.json()["token"])["trials"][0]["clip_urls"]
+        assert "missing" not in " ".join(later) and len(later) == 2
+    with Session(make_engine(sqlite_url)) as session:
+        assert session.scalar(select(func.count()).select_from(Participant)) == 2
