@@ -11,7 +11,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from perceptlab.server.design.loading import load_design
-from perceptlab.server.design.pairs import design_pairs
+from perceptlab.server.design.pairs import design_pairs, practice_count
 from perceptlab.server.design.schedule import clip_files, schedule
 from perceptlab.server.design.schema import Design
 
@@ -103,6 +103,7 @@ def test_the_alternatives_are_in_design_order_with_their_files():
     assert a == {"name": a["stimulus"], "file": f"{a['stimulus']}.mp4", "stimulus": a["stimulus"],
                  "make": None}  # fmt: skip
     assert trial.stimulus == f"{a['stimulus']}~{b['stimulus']}"
+    assert trial.to_dict()["alternatives"] == (a, b) and trial.to_dict()["order"] == trial.order
     files = {f"{s}": f"{s}.mp4" for s in (a["stimulus"], b["stimulus"])}
     assert clip_files(trial, files) == [f"{s}.mp4" for s in shown(trial)]
 
@@ -189,7 +190,9 @@ def test_practice_pairs_come_first_in_block_0():
                     {"id": "p3", "file": "p3.mp4"}],
         "pairs": [["p1", "p2"], ["p3", "p1"]],
     }  # fmt: skip
-    trials = schedule(choice_design(practice=practice), 5, PHOTOREAL)
+    design = choice_design(practice=practice)
+    assert practice_count(design) == 2  # pairs, not the 3 stimuli
+    trials = schedule(design, 5, PHOTOREAL)
     head = trials[:2]
     assert [t.stimulus for t in head] == ["p1~p2", "p3~p1"]
     assert all(t.practice and t.block == 0 for t in head)
@@ -224,6 +227,7 @@ def test_rating_designs_keep_their_trials_plain():
     [trial] = schedule(design, 1)
     assert trial.alternatives is None and trial.order is None
     assert clip_files(trial, {"s": "s.mp4"}) == ["s.mp4"]
+    assert set(trial.to_dict()) == {"index", "block", "stimulus", "levels", "practice", "catch"}
 
 
 def test_the_2afc_example_validates_and_asks_every_two_profiles_in_40_trials():
