@@ -236,11 +236,9 @@ async def _take_part(run: Run, rng: random.Random) -> bool:
     done = set(state["answered"])
     model = run.chooser or run.model
     offset = model.participant(rng) if model is not None else 0.0
-    while True:
-        new = [trial for trial in state["trials"] if trial["index"] not in done]
-        if not new:
-            break
-        for trial in new:
+    trials = [trial for trial in state["trials"] if trial["index"] not in done]
+    while trials:
+        for trial in trials:
             if run.think_ms:
                 await asyncio.sleep(rng.uniform(0.5, 1.5) * run.think_ms / 1000)
             if _stopping(run):
@@ -259,13 +257,19 @@ async def _take_part(run: Run, rng: random.Random) -> bool:
                     s["name"]: value if at == 0 else rating(s, rng) for at, s in enumerate(named)
                 }
             await _respond(run, token, trial["index"], value, seen, rng, scales)
-            done.add(trial["index"])
-        if not state.get("adaptive"):
-            break
-        # the next adaptive trial is created by the answer; the reply waits for its clips
-        state = (await _request(run, "GET", f"/api/participants/{token}")).json()
+        trials = await _created(run, token, state)
     await _request(run, "POST", f"/api/participants/{token}/complete")
     return True
+
+
+async def _created(run: Run, token: str, state: dict[str, Any]) -> list[dict[str, Any]]:
+    """An adaptive session's trial created by the last answer, if any (its state waits for
+    the trial's clips; a 503 meanwhile is retried); nothing more for any other session."""
+    if not state.get("adaptive"):
+        return []
+    state = (await _request(run, "GET", f"/api/participants/{token}")).json()
+    due = state["next_index"]
+    return [trial for trial in state["trials"] if trial["index"] == due]
 
 
 async def _scale_of(

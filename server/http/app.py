@@ -30,7 +30,7 @@ async def lifespan(app: FastAPI) -> AsyncIterator[None]:
     registry = app.state.registry
     if any((s := registry.get(slug)) and s.design.adaptive for slug in registry.slugs()):
         app.state.renderer.start()  # loading takes seconds: not in the first participant's wait
-    AdaptiveClips(app.state.renderer, registry).order_starts()  # first trials ready
+    AdaptiveClips(app.state.renderer, registry).order_starts()  # the first trials' clips
     try:
         async with watching(app):
             yield

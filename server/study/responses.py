@@ -12,7 +12,7 @@ from functools import cache
 from perceptlab.server.design.schema import Design, LikertScale, SliderScale
 from perceptlab.server.refusal import Refusal
 from perceptlab.server.store.models import Event, Participant, Response, Trial, utcnow
-from perceptlab.server.study.adaptive import Ahead, next_trial
+from perceptlab.server.study.adaptive import ClipService, next_trial
 from perceptlab.server.study.completion import check_completion
 from perceptlab.server.study.panels import completion
 from perceptlab.server.study.participants import answered_indices, trial_count
@@ -24,7 +24,7 @@ from perceptlab.server.study.schemas import (
     ResponseCreate,
     ResponsePublic,
 )
-from sqlalchemy import Connection, Insert, ScalarSelect, bindparam, func, insert, select
+from sqlalchemy import Connection, Insert, ScalarSelect, bindparam, func, insert, select, update
 from sqlalchemy.dialects import postgresql, sqlite
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session, aliased
@@ -42,11 +42,12 @@ def save_response(
     token: str,
     design_of: Callable[[int, Session], Design],
     sent: ResponseCreate,
-    ahead: Ahead | None = None,
+    clips: ClipService | None = None,
 ) -> ResponsePublic:
     """Store `sent` for the participant of `token`; return what is stored (also for a repeated
-    submit). `design_of(version_id, session)` gives the participant's own design; `ahead` is
-    told the clips of an adaptive trial the answer created (`adaptive.Created`), once committed.
+    submit). `design_of(version_id, session)` gives the participant's own design; `clips` is
+    told the clips of an adaptive trial the answer created, once committed, and gives the
+    answered one's playing time.
 
     On `connection` each statement is its own transaction (`Database.run_autocommit`), so the
     hot path of every session is one round trip. For a participant this process knows, the
@@ -79,7 +80,7 @@ def save_response(
                         duplicate=False,
                         next_index=_due(sent.trial_index + 1, total),
                     )
-        return _save_checked(session, token, design_of, sent, ahead)
+        return _save_checked(session, token, design_of, sent, clips)
 
 
 @cache
@@ -121,7 +122,7 @@ def _save_checked(
     token: str,
     design_of: Callable[[int, Session], Design],
     sent: ResponseCreate,
-    ahead: Ahead | None = None,
+    clips: ClipService | None = None,
 ) -> ResponsePublic:
     """The save with every check made in Python, each refusal saying what is wrong: the
     participant, the trial with any stored answer and the progress in one query, then the
@@ -138,7 +139,9 @@ def _save_checked(
         select(func.count()).select_from(trial).where(trial.participant_id == Participant.id)
     ).scalar_subquery()
     found = session.execute(
-        select(Participant, Trial.id, Trial.procedure, Response, answered, total)
+        select(
+            Participant, Trial.id, Trial.procedure, Trial.alternatives, Response, answered, total
+        )
         .outerjoin(
             Trial, (Trial.participant_id == Participant.id) & (Trial.index == sent.trial_index)
         )
@@ -147,7 +150,7 @@ def _save_checked(
     ).first()
     if found is None:
         raise Refusal("not_found", "token", "no participant has this token")
-    participant, trial_id, procedure, stored, answered, total = found
+    participant, trial_id, procedure, alternatives, stored, answered, total = found
     design = design_of(participant.version_id, session)
     if design.adaptive is None:
         if len(_known) >= _KNOWN_MAX:
@@ -168,7 +171,8 @@ def _save_checked(
         "received_at": utcnow(),
     }
     if procedure is not None:
-        return _save_adaptive(session, token, participant, design, sent, row, ahead)
+        played = _playing_time(design, alternatives, clips)
+        return _save_adaptive(session, token, participant, design, sent, row, clips, played)
     try:  # a Core insert: no unit of work and no RETURNING, the row is all known here
         session.execute(insert(Response).values(**row))
         session.commit()
@@ -191,7 +195,8 @@ def _save_adaptive(
     design: Design,
     sent: ResponseCreate,
     row: dict,
-    ahead: Ahead | None,
+    clips: ClipService | None,
+    played: float,
 ) -> ResponsePublic:
     """Store the answer to an adaptive trial and create the trial it leads to (if a procedure
     still runs) in one transaction: no answer is stored without its follow-up decided.
@@ -212,15 +217,18 @@ def _save_adaptive(
     try:  # on the session's connection, in its transaction (not an ORM bulk insert)
         if session.connection().execute(statement, params).first() is None:
             return _concurrent_repeat(session, participant, sent, row["trial_id"])
-        index = session.scalar(
-            select(func.max(Trial.index)).where(Trial.participant_id == participant.id)
-        )
-        created = next_trial(session, participant, design, index + 1)
+        if played:  # the answered trial's clips count in the session's minimum playing time
+            session.execute(
+                update(Participant)
+                .where(Participant.id == participant.id)
+                .values(min_seconds=func.coalesce(Participant.min_seconds, 0.0) + played)
+            )
+        created = next_trial(session, participant, design)
         session.commit()
     except IntegrityError:
         return _concurrent_repeat(session, participant, sent, row["trial_id"])
-    if created is not None and ahead is not None:
-        ahead(design, created.clips, created.ahead)
+    if created is not None and clips is not None:
+        clips.order(design, created.clips, created.ahead)
     return ResponsePublic(
         trial_index=sent.trial_index,
         value=sent.value,
@@ -228,6 +236,14 @@ def _save_adaptive(
         duplicate=False,
         next_index=created.trial.index if created is not None else None,
     )
+
+
+def _playing_time(design: Design, alternatives: list[dict], clips: ClipService | None) -> float:
+    """Seconds an adaptive trial's clips play (`completion.py` counts them once answered: they
+    are known only once the trial is created)."""
+    if clips is None:
+        return 0.0
+    return sum(clips.seconds(design, alternative["file"]) or 0.0 for alternative in alternatives)
 
 
 def _concurrent_repeat(
