@@ -189,9 +189,6 @@ def test_twenty_bots_through_the_server_give_the_declared_thresholds(tmp_path, s
     import asyncio
     import json
 
-    pytest.importorskip(
-        "perceptlab.server.study.export_choice", reason="the export of choice trials is not in"
-    )
     from conftest import LiveServer
     from perceptlab.server.simulate import simulate
 
@@ -257,9 +254,6 @@ def test_bots_choosing_by_worths_give_their_bradley_terry_scale(tmp_path, sqlite
     import json
     import math
 
-    pytest.importorskip(
-        "perceptlab.server.study.export_choice", reason="the export of choice trials is not in"
-    )
     from conftest import LiveServer, build_design_clips
     from perceptlab.server.simulate import simulate
 
