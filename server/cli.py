@@ -182,6 +182,15 @@ def _parser() -> argparse.ArgumentParser:
         "--include-pilot", action="store_true", help="with SLUG: analyse the pilot sessions too"
     )
     analysis_cli.add_arguments(analyze)
+    analyze.add_argument(
+        "--figures", type=Path, help="with SLUG of a choice design: write its figures (PNG) here"
+    )
+    analyze.add_argument(
+        "--n-boot",
+        type=int,
+        default=None,
+        help="with SLUG of a choice design: bootstrap resamples of the thresholds (default 1000)",
+    )
     analyze.set_defaults(run=_analyze)
     return parser
 
@@ -517,6 +526,12 @@ def _analyze(args: argparse.Namespace) -> int:
 
     with make_sessionmaker(make_engine(_settings().database_url))() as session:
         screened = screened_data(session, args.slug, include_pilot=args.include_pilot)
+    if screened.design.trial == "choice":  # the choice report, not an ANOVA
+        from perceptlab.server.study.choice_analysis import run_cli
+
+        return run_cli(screened, args)
+    if args.figures or args.n_boot is not None:
+        raise ValueError("--figures and --n-boot belong to the report of a choice design")
     from perceptlab.server.study.analysis_plan import analysis_call, in_design_order
 
     # the design's analysis section, with the flags that were given on top

@@ -12,7 +12,12 @@ participant's own design version (the page config at `GET /api/e/{slug}/config`,
 like a person: from the model of `study/simulated_ratings.py`, its own random intercept plus
 residual noise. Trials hide their levels from the participant API, so a bot recognises each clip
 as a person does, by its content: a clip's published name is the hash of its bytes, which the
-bot matches against the design's clip files. A catch trial gets its instructed answer.
+bot matches against the design's clip files. A catch trial gets its instructed answer. A choice
+trial's two clips are recognised the same way (`study/simulated_choices.py`: which procedure's
+alternatives at which x, or which stimuli of a pair) and the bot chooses a position, 1 or 2,
+from the choice model of `simulate:` (an observer's psychometric function, Bradley-Terry
+worths), or at random without one. An adaptive session's trials are created one at a time:
+the bot asks for the session again after each answer, until no new trial comes.
 
 Every bot reports playback as the page does (when the trial appeared, when the clip ended and
 the rating opened, when it answered), so the analysis's "rated a clip that had not played to its
@@ -72,6 +77,8 @@ class Run:
     )
     clips: dict[str, Seen] = field(default_factory=dict)  # by published name (with a model)
     model: Any = None  # simulated_ratings.RatingModel, or None: random ratings
+    choices: Any = None  # simulated_choices.ChoiceClips of a choice design (with its file)
+    chooser: Any = None  # simulated_choices.ChoiceModel, or None: random choices
     realtime: bool = False
 
 
@@ -178,7 +185,13 @@ def _use_model(run: Run, design_file: Path) -> None:
 
     loaded = load_design(design_file, check_files=False)
     run.clips = recognised_clips(loaded.design, loaded.clip_dir)
-    if loaded.design.simulate is not None:
+    if loaded.design.trial == "choice":
+        from perceptlab.server.study.simulated_choices import ChoiceClips, ChoiceModel
+
+        run.choices = ChoiceClips(loaded.design, loaded.clip_dir)
+        if loaded.design.simulate is not None:
+            run.chooser = ChoiceModel.of(loaded.design)
+    elif loaded.design.simulate is not None:
         run.model = RatingModel.of(loaded.design)
 
 
@@ -221,7 +234,8 @@ async def _take_part(run: Run, rng: random.Random) -> bool:
     token = state["token"]
     scale, named = await _scale_of(run, token, state["version"])
     done = set(state["answered"])
-    offset = run.model.participant(rng) if run.model is not None else 0.0
+    model = run.chooser or run.model
+    offset = model.participant(rng) if model is not None else 0.0
     trials = [trial for trial in state["trials"] if trial["index"] not in done]
     while trials:
         for trial in trials:
@@ -229,12 +243,19 @@ async def _take_part(run: Run, rng: random.Random) -> bool:
                 await asyncio.sleep(rng.uniform(0.5, 1.5) * run.think_ms / 1000)
             if _stopping(run):
                 return False
-            seen = run.clips.get(trial["clip_url"].rsplit("/", 1)[-1])
-            value = _answer(run, seen, scale, offset, rng)
-            # With several scales `value` is the first's; the others get random ratings.
-            scales = named and {
-                s["name"]: value if at == 0 else rating(s, rng) for at, s in enumerate(named)
-            }
+            if trial.get("clip_urls"):
+                from perceptlab.server.study.simulated_choices import choose
+
+                names = [_name(url) for url in trial["clip_urls"]]
+                value, seconds = choose(run.choices, run.chooser, names, offset, rng)
+                seen, scales = Seen({}, seconds), None
+            else:
+                seen = run.clips.get(_name(trial["clip_url"]))
+                value = _answer(run, seen, scale, offset, rng)
+                # With several scales `value` is the first's; the others get random ratings.
+                scales = named and {
+                    s["name"]: value if at == 0 else rating(s, rng) for at, s in enumerate(named)
+                }
             await _respond(run, token, trial["index"], value, seen, rng, scales)
         trials = await _created(run, token, state)
     await _request(run, "POST", f"/api/participants/{token}/complete")
@@ -260,6 +281,10 @@ async def _scale_of(
         config = (await _request(run, "GET", f"/api/participants/{token}/config")).json()
         run.scales[version] = (config["scale"], config.get("scales"))
     return run.scales[version]
+
+
+def _name(url: str) -> str:
+    return url.rsplit("/", 1)[-1]
 
 
 def _answer(run: Run, seen: Seen | None, scale: dict, offset: float, rng: random.Random):
