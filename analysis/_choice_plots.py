@@ -9,7 +9,7 @@ import pandas as pd
 
 from ._html import plt
 
-MAX_TRACKS = 16  # participants drawn in the staircase figure
+MAX_TRACKS = 24  # participants drawn in the staircase figure (a demo run of 20 fits)
 COLORS = plt.get_cmap("tab10").colors
 # axis labels of the procedures' parameters (a make key) where a unit is known
 PARAMETER_LABELS = {"duration_frames": "blink duration (frames at 30 fps)"}
@@ -36,6 +36,11 @@ def turning_points(x: np.ndarray) -> np.ndarray:
     moves = np.flatnonzero(np.diff(x) != 0)
     signs = np.sign(np.diff(x)[moves])
     return moves[1:][signs[1:] != signs[:-1]]
+
+
+def _natural(label: str) -> tuple:
+    """Sort key of participant labels: 2 before 10 (numbers as numbers), text after."""
+    return (0, int(label), "") if label.isdigit() else (1, 0, label)
 
 
 def _style(ax) -> None:
@@ -69,12 +74,23 @@ def tracks_plot(
     x_label: str,
     trial: str | None,
     method: str | None,
+    group: str | None = None,
 ):
-    """Small multiples of each participant's tracks: x per trial of each procedure."""
-    people = sorted(adaptive[participant].astype(str).unique())
+    """Small multiples of each participant's tracks: x per trial of each procedure (with
+    ``group``, one colour per level of it, as in the thresholds figure, and one line style
+    per procedure within a level)."""
+    people = sorted(adaptive[participant].astype(str).unique(), key=_natural)
     drawn = people[:MAX_TRACKS]
     procedures = sorted(adaptive[procedure].astype(str).unique())
     color = {p: COLORS[n % len(COLORS)] for n, p in enumerate(procedures)}
+    dashes = dict.fromkeys(procedures, "-")
+    if group is not None and group in adaptive.columns:
+        level = adaptive.groupby(adaptive[procedure].astype(str))[group].first().astype(str)
+        levels = sorted(level.unique())  # the thresholds figure's order of colours
+        for p in procedures:
+            same = [q for q in procedures if level[q] == level[p]]
+            color[p] = COLORS[levels.index(level[p]) % len(COLORS)]
+            dashes[p] = ("-", "--", ":", "-.")[same.index(p) % 4]
     cols = min(4, len(drawn))
     rows = math.ceil(len(drawn) / cols)
     fig, axes = plt.subplots(
@@ -89,7 +105,7 @@ def tracks_plot(
                 track = track.sort_values(trial, kind="stable")
             x = track["x"].to_numpy(dtype=float)
             n = np.arange(1, len(x) + 1)
-            ax.plot(n, x, "-o", ms=2.5, lw=1, color=color[name], label=name)
+            ax.plot(n, x, marker="o", ls=dashes[name], ms=2.5, lw=1, color=color[name], label=name)
             quest = method is not None and str(track[method].iloc[0]).lower() == "quest"
             if not quest:
                 turns = turning_points(x)
@@ -103,7 +119,8 @@ def tracks_plot(
         axes[lowest, col].xaxis.set_tick_params(labelbottom=True)
     fig.supxlabel("trial of the procedure", fontsize=9)
     fig.supylabel(x_label, fontsize=9)
-    handles = [plt.Line2D([], [], color=color[p], marker="o", ms=3, label=p) for p in procedures]
+    handles = [plt.Line2D([], [], color=color[p], ls=dashes[p], marker="o", ms=3, label=p)
+               for p in procedures]  # fmt: skip
     handles.append(
         plt.Line2D([], [], ls="none", marker="o", mfc="none", mec="black", label="reversal")
     )
@@ -121,12 +138,16 @@ def forest_plot(estimates: pd.DataFrame, key: str, x_label: str, ci: float, x_ra
     keys = sorted(estimates[key].astype(str).unique())
     color = {k: COLORS[n % len(COLORS)] for n, k in enumerate(keys)}
     people = [p for p in dict.fromkeys(estimates["participant"].astype(str)) if p != "pooled"]
-    people = sorted(people) + (["pooled"] if (estimates["participant"] == "pooled").any() else [])
+    people = sorted(people, key=_natural) + (
+        ["pooled"] if (estimates["participant"] == "pooled").any() else []
+    )
     position = {p: len(people) - 1 - n for n, p in enumerate(people)}  # first on top
     fig, ax = plt.subplots(figsize=(6.0, 0.32 * len(people) * max(1, len(keys) / 2) + 1.4))
     if x_range is not None:
         ax.axvspan(*x_range, color="#eeeeee", zorder=0,
-                   label=f"range shown ({x_range[0]:g}–{x_range[1]:g})")  # fmt: skip
+                   label=f"the procedures' grid ({x_range[0]:g}–{x_range[1]:g})")  # fmt: skip
+        margin = (x_range[1] - x_range[0]) / 2  # intervals beyond this are cut at the axis
+        ax.set_xlim(x_range[0] - margin, x_range[1] + margin)
     offsets = np.linspace(0.25, -0.25, len(keys)) if len(keys) > 1 else [0.0]  # first on top
     for offset, k in zip(offsets, keys, strict=True):
         rows = estimates[estimates[key].astype(str) == k]
@@ -146,6 +167,7 @@ def forest_plot(estimates: pd.DataFrame, key: str, x_label: str, ci: float, x_ra
         ax.get_yticklabels()[-1].set_fontweight("bold")
         ax.axhline(0.5, color="#bbb", lw=0.8)
     ax.set_xlabel(f"threshold: {x_label} ({ci:.0%} bootstrap CI)")
+    ax.set_ylabel("participant")
     ax.legend(frameon=False, fontsize=8, loc="upper left", bbox_to_anchor=(1.0, 1.0))
     _style(ax)
     return fig

@@ -193,7 +193,7 @@ def analyse(
         x_label = parameter_label(parameter)
         trial = "trial" if "trial" in adaptive.columns else None
         method = "method" if "method" in adaptive.columns else None
-        fig, left = tracks_plot(adaptive, "participant", "procedure", x_label, trial, method)
+        fig, left = tracks_plot(adaptive, "participant", "procedure", x_label, trial, method, group)
         out["figures"]["staircases"] = (
             "Each participant's tracks: x per trial of each procedure, reversals circled"
             + (f" ({left} participant(s) not drawn)" if left else ""),
