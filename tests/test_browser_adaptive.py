@@ -3,10 +3,12 @@ render workers (blink clips at the design's 320 x 240).
 
 One session by keyboard alone, answered by a simulated observer who knows what it sees (each
 clip told by its bytes) and prefers the blink closest to 10 frames: the export's x, yes and
-chosen follow it to the end page. And the issue's measurement: 20 sessions at once in one
-Chromium, each answering 300-600 ms after answering opens, and for every trial after the first
-the wait from the answer before it to the trial's two clips being ready to play (shown_at of
-trial n minus responded_at of trial n - 1, both stamped by the page): at most 1 s.
+chosen follow it to the end page, through a "Stop and withdraw" opened and cancelled while the
+next trial is made. And the issue's measurement: 20 sessions at once in one Chromium (on
+PostgreSQL), each answering 300-600 ms after answering opens, and for every trial after the
+first the wait from the answer before it to the trial's two clips being ready to play (shown_at
+of trial n minus responded_at of trial n - 1, both stamped by the page): at most 1 s. The test
+prints the median, p95 and maximum, and where the time went.
 """
 
 from __future__ import annotations
