@@ -27,6 +27,10 @@ from scipy import special
 from .psychometric import FUNCTIONS, psychometric
 
 _TIE = 1e-9
+# An answer the psychometric function calls impossible at x (P(yes) rounds to 0 or 1 when the
+# lapse is 0 and the slopes are steep) is a lapse in fact: it updates with this probability
+# instead of making the posterior empty. A participant's answer must never be refused.
+_FLOOR = 1e-9
 # entries of P(yes | x, theta) at most: 16 MB. A replay builds the table on every request;
 # 1e6 entries took 0.1 s to build and 0.03-0.08 s a selection on a loaded 2-core machine
 MAX_TABLE = 2_000_000
@@ -163,10 +167,8 @@ class QuestPlus:
     def _posterior_after(self, x: float, yes: bool) -> tuple[np.ndarray, np.ndarray]:
         hit = np.flatnonzero(np.isclose(self.grid, x, rtol=0, atol=1e-9))
         like = self._like[hit[0]] if hit.size else self._likelihood(np.array([float(x)]))[0]
-        with np.errstate(divide="ignore"):
-            log_post = self._log_post + np.log(like if yes else 1.0 - like)
-        if not np.isfinite(log_post.max()):
-            raise ValueError(f"an answer {yes} at x = {x} is impossible under every parameter")
+        like = np.clip(like, _FLOOR, 1.0 - _FLOOR)
+        log_post = self._log_post + np.log(like if yes else 1.0 - like)
         post = np.exp(log_post - log_post.max())
         return log_post, post / post.sum()
 

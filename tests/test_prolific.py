@@ -395,3 +395,18 @@ def test_exclusion_reasons_map_to_prolific_rejection_categories():
     assert plan.rejection_category("the same rating on every trial") == "LOW_EFFORT"
     assert plan.rejection_category("same device as participant 3") == "OTHER"
     assert len(plan.rejection_message("x")) >= 100
+
+
+def test_an_adaptive_designs_minutes_count_every_trial_its_procedures_may_give(tmp_path):
+    from perceptlab.server.design.adaptive import grid_clips
+
+    shutil.copy(ROOT / "tests" / "adaptive" / "blink-2afc-test.yaml", tmp_path)
+    loaded = load_design(tmp_path / "blink-2afc-test.yaml", check_files=False)
+    loaded.clip_dir.mkdir(parents=True)
+    rows = [f"{clip.file},36,30" for clip in grid_clips(loaded.design)]  # 1.2 s each
+    (loaded.clip_dir / "manifest.csv").write_text("file,frames,fps\n" + "\n".join(rows) + "\n")
+    estimate = plan.estimate_minutes(loaded)
+    # two staircases stopping after 5 trials each: 10 trials of two 1.2 s clips and 4 s to
+    # answer, after 2 min: 120 + 10 x (2.4 + 4) = 184 s, 4 min rounded up
+    assert estimate.minutes == 4
+    assert "+ 10 trials x (clip 2.4 s on average + 4 s" in estimate.how

@@ -155,5 +155,15 @@ def test_bad_parameters_say_what_is_wrong():
         QuestPlus(**PARAMS, guess=0.5, lapse=0.5)
     with pytest.raises(ValueError, match="likelihood table .* 20000000 entries"):
         QuestPlus(grid=range(2000), thresholds=range(2000), slopes=range(1, 6))
-    with pytest.raises(ValueError, match="impossible"):
-        QuestPlus(grid=[1, 2], thresholds=[1], slopes=[1], guess=0.0).update(-800, True)
+
+
+def test_an_answer_the_function_calls_impossible_is_taken_as_a_lapse():
+    # P(yes | x = -800) is 0 to double precision with lapse 0: the answer must still be taken
+    # (a participant's answer is never refused); equally impossible under both thresholds, it
+    # leaves the uniform posterior as it was (mean (1 + 5) / 2).
+    quest = QuestPlus(grid=[1, 2], thresholds=[1, 5], slopes=[1], guess=0.0)
+    quest.update(-800, True)
+    assert quest.estimate()["threshold"] == pytest.approx(3.0)
+    steep = QuestPlus(grid=[0, 40], thresholds=[1, 2], slopes=[100], lapse=0.0)
+    steep.update(40, False)  # P(yes | 40) = 1 - 1e-1700 under both thresholds
+    assert steep.value in (0.0, 40.0)

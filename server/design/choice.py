@@ -18,6 +18,10 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 Name = Annotated[str, Field(min_length=1, max_length=64, pattern=r"^[A-Za-z0-9_.-]+$")]
 MakeValue = str | int | float
 GRID_MAX = 2000  # values of one grid: more would be a typo, and a prior too large to update
+# QUEST+'s likelihood table (x values x thresholds x slopes) at most: the analysis's QuestPlus
+# refuses more (perceptlab.analysis.quest.MAX_TABLE; a test keeps the two equal), and the
+# design is refused when it loads, with its place in the file, not when a session starts.
+QUEST_TABLE_MAX = 2_000_000
 
 
 class Strict(BaseModel):
@@ -196,6 +200,12 @@ class Quest(ProcedureBase):
     def _rules(self) -> Quest:
         if self.stop.reversals is not None:
             raise ValueError("stop.reversals is a staircase rule; QUEST+ stops by trials or sd")
+        size = len(self.grid.values) * len(self.thresholds.values) * len(set(self.slopes))
+        if size > QUEST_TABLE_MAX:
+            raise ValueError(
+                f"grid x thresholds x slopes has {size} combinations, more than "
+                f"{QUEST_TABLE_MAX}: use coarser grids"
+            )
         return self
 
 

@@ -105,8 +105,8 @@ class AdaptiveClips:
         them their published names in `state`; refuse with "retry" if they take too long.
 
         Without `retry` (a start reply carrying the resume secret the server made: the client
-        could not resume without it) the state is given as it is after the wait, the clips not
-        ready named MISSING, and the client asks for the state again.
+        could not resume without it) the state is given as it is after the wait, whatever
+        happened, the clips not ready named MISSING, and the client asks for the state again.
         """
         if due is None:
             return
@@ -126,6 +126,8 @@ class AdaptiveClips:
             ) from None
         except ClipMissing as error:  # the grid is incomplete: the experimenter's to fix
             log.error("%s: %s", design.slug, error)
+            if not retry:
+                return
             raise Refusal(
                 "not_found",
                 "clips",
@@ -133,12 +135,16 @@ class AdaptiveClips:
             ) from None
         except Exception as error:  # a render failed (a worker died, ...): a retry renders again
             log.error("clip of %s trial %d not rendered: %s", design.slug, due.index, error)
+            if not retry:
+                return
             raise Refusal(
                 "unavailable", "clips", "the next clips could not be prepared", retry_after=1
             ) from None
         # A stat each (a clip is hashed once, when first named): no thread hop for that.
         names = [library.name(clip.file) for clip in due.shown]
         if MISSING in names:
+            if not retry:
+                return
             raise Refusal("not_found", "clips", "a clip of the next trial is not on disk")
         for trial in state.trials:
             if trial.index == due.index:

@@ -26,6 +26,7 @@ import logging
 import shutil
 import struct
 import threading
+import time
 from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
@@ -38,6 +39,7 @@ log = logging.getLogger("perceptlab")
 HASH_DIGITS = 32  # 128 bits: no two clips collide
 MISSING = "missing"  # the name given to a clip whose file is gone: it is never served
 CACHE_CONTROL = "public, max-age=31536000, immutable"
+CATCH_UP_S = 0.2  # how often unknown names look for clips rendered by other processes
 
 
 @dataclass(frozen=True)
@@ -90,6 +92,7 @@ class ClipLibrary:
         # Adaptive clips missing when added: another server process may render one, whose
         # name a page then asks this one for (`find`).
         self._later: set[str] = set()
+        self._caught_up_at = -CATCH_UP_S
 
     def add(self, files: Iterable[str]) -> list[str]:
         """Serve these design files; return (and log) those missing on disk, not served."""
@@ -129,6 +132,11 @@ class ClipLibrary:
         """Name the adaptive clips rendered since they were added (here or by another
         process); each is hashed once, when it first appears."""
         with self._lock:
+            # Any unknown name asks for this (a probe too): a stat per clip not yet rendered,
+            # so at most a few times a second.
+            if time.monotonic() - self._caught_up_at < CATCH_UP_S:
+                return
+            self._caught_up_at = time.monotonic()
             later = list(self._later)
         appeared = [file for file in later if self.current(file) is not None]
         with self._lock:

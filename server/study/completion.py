@@ -18,6 +18,8 @@
 
 from __future__ import annotations
 
+import logging
+
 from perceptlab.server.design.schema import Design
 from perceptlab.server.refusal import Refusal
 from perceptlab.server.store.models import ExperimentVersion, Participant, utcnow
@@ -25,6 +27,8 @@ from perceptlab.server.study.adaptive import progress
 from perceptlab.server.study.assignment import check_quota_at_completion, lock_experiment
 from sqlalchemy import select
 from sqlalchemy.orm import Session
+
+log = logging.getLogger("perceptlab")
 
 # Below this share of the clips' playing time a session was not played through; the margin
 # covers the clock's granularity and frames dropped at the end of a clip.
@@ -45,9 +49,9 @@ def check_completion(session: Session, participant: Participant, design: Design)
     if design.adaptive is not None:
         running = [track.procedure.name for track in progress(session, participant, design).running]
         if running:
-            raise Refusal(
-                "conflict", "token", f"the adaptive procedure(s) {', '.join(running)} still run"
-            )
+            # The names carry conditions: the server's log has them, the participant does not.
+            log.info("completion refused: procedure(s) %s still run", ", ".join(running))
+            raise Refusal("conflict", "token", "the session is not finished: trials are still due")
     if design.recruitment != "link" and not participant.pilot and too_fast(participant):
         elapsed = (utcnow() - participant.started_at).total_seconds()
         raise Refusal(

@@ -20,6 +20,7 @@ from perceptlab.server.design.loading import LoadedDesign
 from perceptlab.server.design.schedule import between_cells, clip_files, schedule
 from perceptlab.server.design.schema import Design
 from perceptlab.server.store.models import Experiment, ExperimentVersion, Participant
+from perceptlab.server.study.adaptive import clip_orders, method_of
 from perceptlab.server.study.prolific import AWAITING_REVIEW, DEVICES, URL_PARAMETERS
 from sqlalchemy import select
 from sqlalchemy.orm import Session
@@ -43,23 +44,36 @@ def estimate_minutes(
     """Minutes a session takes: overhead + sum over trials of (clip duration + response time).
 
     The trials are the longest schedule of any between cell (practice and catch trials
-    included); each clip plays once. A clip's duration is frames / fps from the clip folder's
-    `manifest.csv` (written by `perceptlab stimuli build`), else read from the file itself.
+    included), and every adaptive procedure's most trials (`stop.trials`), each playing the
+    clips of the procedure's start; each clip plays once. A clip's duration is frames / fps
+    from the clip folder's `manifest.csv` (written by `perceptlab stimuli build`), else read
+    from the file itself.
     """
     design = loaded.design
     trials = max((schedule(design, 1, cell) for cell in between_cells(design)), key=len)
     files = {stimulus.id: stimulus.file for stimulus in design.every_stimulus}
     played = [clip_files(trial, files) for trial in trials]  # a choice trial plays two
+    played += _adaptive_plays(design)
     durations = clip_seconds(loaded.clip_dir, {file for clips in played for file in clips})
     clips = [sum(durations[file] for file in clips) for clips in played]
-    seconds = overhead_minutes * 60 + sum(clips) + response_seconds * len(trials)
+    seconds = overhead_minutes * 60 + sum(clips) + response_seconds * len(played)
     minutes = max(1, math.ceil(seconds / 60 - 1e-9))
     how = (
-        f"{minutes} min = {overhead_minutes:g} min (consent, instructions, end) + {len(trials)} "
+        f"{minutes} min = {overhead_minutes:g} min (consent, instructions, end) + {len(played)} "
         f"trials x (clip {statistics.mean(clips):.1f} s on average + {response_seconds:g} s "
         "to respond), rounded up"
     )
     return Estimate(minutes, how)
+
+
+def _adaptive_plays(design: Design) -> list[list[str]]:
+    """The clips of each adaptive trial a session may have, at most: each procedure's
+    `stop.trials` trials, priced at the clips of its start value."""
+    plays = []
+    for procedure in design.adaptive.procedures if design.adaptive else []:
+        start = [clip.file for clip in clip_orders(procedure, method_of(procedure).value, design)]
+        plays += [start] * procedure.stop.trials
+    return plays
 
 
 def clip_seconds(clip_dir: Path, files: set[str]) -> dict[str, float]:

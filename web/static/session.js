@@ -217,8 +217,14 @@ async function checkFresh() {
   } catch {
     return; // unreachable: the outbox will say so
   }
-  if (session.stopped) return;
-  if (fresh.completed || (fresh.next_index ?? Infinity) > session.position) wentOn(fresh);
+  // While the request was out, this page may have sent its last answer and be finishing, or
+  // be waiting for an adaptive session's next trial: then the server is ahead because of it.
+  const now = document.body.dataset.screen;
+  if (session.stopped || session.settling || now === "done" || now === "end") return;
+  const ownLast = fresh.next_index === null && session.position >= session.state.trials.length;
+  if (fresh.completed || (!ownLast && (fresh.next_index ?? Infinity) > session.position)) {
+    wentOn(fresh);
+  }
 }
 
 // The session went on elsewhere: what waits in this page's outbox answers trials that are answered
