@@ -156,7 +156,9 @@ def test_both_and_the_figures(pairs, adaptive, tmp_path):
 
 
 def test_many_participants_are_cut_and_said(adaptive):
-    many = simulate_staircases(participants=18, seed=3)
+    from perceptlab.analysis._choice_plots import MAX_TRACKS
+
+    many = simulate_staircases(participants=MAX_TRACKS + 2, seed=3)
     figures = choice_report(many, title="Many", estimates=stand_in_estimates(many))
     assert "(2 participant(s) not drawn)" in html.unescape(figures)
 
