@@ -57,6 +57,13 @@ def shown_alternatives(trial: AnyTrial) -> list[dict]:
     return [b, a] if trial.order == "ba" else [a, b]
 
 
+def chosen_and_unchosen(trial: AnyTrial, value: float) -> tuple[dict, dict]:
+    """The alternative a choice trial's answer `value` chose (1: the one shown first, 2: the
+    second) and the other one."""
+    first, second = shown_alternatives(trial)
+    return (first, second) if value == 1 else (second, first)
+
+
 def clip_files(trial: AnyTrial, files: dict[str, str]) -> list[str]:
     """The clip files a trial plays, in the order shown: a choice trial's two alternatives,
     else its stimulus's file (`files` maps stimulus ids to files)."""

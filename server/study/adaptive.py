@@ -19,13 +19,12 @@ from typing import Protocol
 from perceptlab.analysis import QuestPlus, Staircase
 from perceptlab.server.design.adaptive import alternative_make, clip_file
 from perceptlab.server.design.choice import Procedure
-from perceptlab.server.design.schedule import shown_alternatives
+from perceptlab.server.design.pairs import ORDERS
+from perceptlab.server.design.schedule import chosen_and_unchosen, shown_alternatives
 from perceptlab.server.design.schema import Design
 from perceptlab.server.store.models import Participant, Response, Trial
 from sqlalchemy import select
 from sqlalchemy.orm import Session
-
-ORDERS = ("ab", "ba")  # which alternative is shown first
 
 
 @dataclass(frozen=True)
@@ -118,7 +117,7 @@ def method_of(procedure: Procedure) -> Staircase | QuestPlus:
 
 def chosen_alternative(trial: Trial, value: float) -> str:
     """The name of the alternative chosen by answering `value` (1: the one shown first)."""
-    return shown_alternatives(trial)[int(value) - 1]["name"]
+    return chosen_and_unchosen(trial, value)[0]["name"]
 
 
 def is_yes(procedure: Procedure, trial: Trial, value: float) -> bool:

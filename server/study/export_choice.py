@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from perceptlab.server.design.schedule import shown_alternatives
+from perceptlab.server.design.schedule import chosen_and_unchosen, shown_alternatives
 from perceptlab.server.design.schema import Design
 from perceptlab.server.store.models import Trial
 
@@ -78,8 +78,7 @@ def choice_values(trial: Trial, value: float, keys: ChoiceKeys) -> dict:
     row = dict.fromkeys(CHOICE) | shown_values(trial)
     if trial.alternatives is None or value not in (1, 2):
         return row
-    shown = shown_alternatives(trial)
-    chosen, unchosen = shown if value == 1 else shown[::-1]
+    chosen, unchosen = chosen_and_unchosen(trial, value)
     row.update(chosen=chosen["name"], unchosen=unchosen["name"])
     if trial.procedure is not None and trial.procedure in keys.yes_when:
         row["yes"] = int(chosen["name"] == keys.yes_when[trial.procedure])
