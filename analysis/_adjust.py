@@ -49,11 +49,12 @@ P_ADJUSTMENTS = ("holm", "bonferroni", "sidak", "none")
 
 
 def adjust_p(p: np.ndarray, adjust: str) -> np.ndarray:
-    """Adjusted p-values of one family of ``m = len(p)`` tests, as R's ``p.adjust`` gives them.
+    """Adjusted p-values of one family of ``m = len(p)`` tests.
 
-    holm: step-down, ``max_{j <= i} min(1, (m - j + 1) p_(j))`` in ascending order of p;
-    bonferroni: ``min(1, m p)``; sidak: ``1 - (1 - p)^m``; none: p. Missing p sort last in
-    holm's order (m counts them), as in :func:`adjust_family`.
+    holm: step-down, ``max_{j <= i} min(1, (m - j + 1) p_(j))`` in ascending order of p, and
+    bonferroni: ``min(1, m p)``, as R's ``p.adjust`` gives them for complete p; sidak (not in
+    ``p.adjust``): ``1 - (1 - p)^m``; none: p. Missing p sort last in holm's order and, unlike
+    ``p.adjust`` (which leaves them out of m), m counts them, as in :func:`adjust_family`.
     """
     p = np.asarray(p, dtype=float)
     m = len(p)

@@ -82,8 +82,8 @@ def pair_proportions(
               p = \sum_{j:\, P(j) \le P(k)} \binom{n}{j} 2^{-n}
 
     (two-sided exact test of :math:`\pi = 1/2`), the Clopper & Pearson (1934) interval and
-    the family-wise adjusted p over the pairs (``adjust``: holm, bonferroni, sidak or none, as
-    R's ``p.adjust``; the intervals are not adjusted).
+    the family-wise adjusted p over the pairs (``adjust``: holm or bonferroni as R's
+    ``p.adjust``, sidak :math:`1 - (1 - p)^m`, or none; the intervals are not adjusted).
 
     Trials are pooled over participants (``participants`` counts them): the test treats every
     choice as independent (``result.attrs["note"]`` says so for a report).
