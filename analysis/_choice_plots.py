@@ -52,9 +52,9 @@ def scale_plot(scale: pd.DataFrame, title: str, ci: float):
     rows = scale.sort_values("scale").reset_index(drop=True)
     fig, ax = plt.subplots(figsize=(5.2, 0.45 * len(rows) + 1.2))
     y = np.arange(len(rows))
-    err = np.vstack(
-        [rows["scale"] - rows["ci_low"], rows["ci_high"] - rows["scale"]]
-    )  # NaN for the reference: no bar
+    err = np.vstack([rows["scale"] - rows["ci_low"], rows["ci_high"] - rows["scale"]]).astype(
+        float
+    )  # NaN for the reference: no bar (a Wald interval holds its estimate)
     ax.errorbar(rows["scale"], y, xerr=np.nan_to_num(err), fmt="o", color="#2f5d7c", capsize=3)
     reference = rows["se"].isna()
     ax.plot(rows.loc[reference, "scale"], y[reference], "s", color="#c2553a", label="reference")
@@ -154,8 +154,14 @@ def forest_plot(estimates: pd.DataFrame, key: str, x_label: str, ci: float, x_ra
         y = np.array([position[str(p)] for p in rows["participant"]]) + offset
         pooled = (rows["participant"] == "pooled").to_numpy()
         t = rows["threshold"].to_numpy(dtype=float)
-        err = np.vstack(
-            [t - rows["threshold_ci_low"].to_numpy(float), rows["threshold_ci_high"] - t]
+        # A percentile interval need not hold its estimate (an estimate at a bound of the fit,
+        # resamples that fall on one side): the bar then starts at the estimate.
+        err = np.clip(
+            np.vstack(
+                [t - rows["threshold_ci_low"].to_numpy(float), rows["threshold_ci_high"] - t]
+            ),
+            0,
+            None,
         )
         for mask, marker, size in ((~pooled, "o", 4), (pooled, "D", 7)):
             if mask.any():

@@ -176,3 +176,15 @@ def test_with_threshold_estimates(adaptive):
         pytest.skip("perceptlab.analysis.threshold_estimates is not in this checkout yet")
     page = choice_report(adaptive, title="Estimated", group="profile", n_boot=50)
     assert "Adaptive procedures: thresholds" in page and "pooled" in page
+
+
+def test_an_estimate_outside_its_percentile_interval_is_drawn(adaptive):
+    # A percentile bootstrap interval need not hold its estimate (an estimate at a bound of the
+    # fit, resamples falling on one side): the forest plot must still be drawn, not refused
+    # with matplotlib's "'xerr' must not contain negative values".
+    estimates = stand_in_estimates(adaptive, "profile")
+    first = estimates.index[0]
+    estimates.loc[first, "threshold_ci_low"] = estimates.loc[first, "threshold"] + 0.5
+    estimates.loc[first, "threshold_ci_high"] = estimates.loc[first, "threshold"] + 1.0
+    page = choice_report(adaptive, title="Outside", group="profile", estimates=estimates)
+    assert len(_inline_pngs(page)) == 2

@@ -85,7 +85,7 @@ def test_the_wheel_holds_one_top_level_package_and_its_data(wheel) -> None:
 def test_installed_wheel_serves_the_demo_from_another_folder(installed, tmp_path) -> None:
     work = tmp_path / "study"
     (work / "experiments").mkdir(parents=True)
-    for name in ("demo.yaml", "demo.csv"):
+    for name in ("demo.yaml", "demo.csv", "blink-duration-2afc.yaml"):
         shutil.copy(ROOT / "experiments" / name, work / "experiments" / name)
     env = {
         key: value
@@ -125,10 +125,32 @@ def test_installed_wheel_serves_the_demo_from_another_folder(installed, tmp_path
         clip = httpx.get(base + trials[0]["clip_url"])
         assert clip.status_code == 200 and clip.headers["content-type"] == "video/mp4"
         assert len(clip.content) > 1000
+        _check_clips_rendered_on_demand(base, work)
     finally:
         server.terminate()
         output, _ = server.communicate(timeout=10)
     assert "Traceback" not in output, output
+
+
+def _check_clips_rendered_on_demand(base: str, work: Path) -> None:
+    """The adaptive demo's first trial, its two clips rendered on demand by the installed
+    package's render workers (nothing was built for it)."""
+    start = {"client_id": "wheel-adaptive", "resume_secret": "w" * 32}
+    deadline = time.monotonic() + 60
+    while True:  # a 503 (clips being prepared) is retried, as the page does
+        reply = httpx.post(base + "/api/e/blink-duration-2afc/participants", json=start)
+        if reply.status_code == 200 or time.monotonic() > deadline:
+            break
+        assert reply.status_code == 503, reply.text
+        time.sleep(1)
+    assert reply.status_code == 200, reply.text
+    trial = reply.json()["trials"][0]
+    assert len(trial["clip_urls"]) == 2
+    for url in trial["clip_urls"]:
+        clip = httpx.get(base + url)
+        assert clip.status_code == 200 and clip.content[4:8] == b"ftyp"
+    rendered = list((work / "stimuli" / "clips" / "blink-duration-2afc" / "adaptive").glob("*.mp4"))
+    assert len(rendered) >= 2
 
 
 def _wait_for(url: str, server: subprocess.Popen) -> httpx.Response:
