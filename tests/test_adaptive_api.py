@@ -494,3 +494,44 @@ def test_simulated_participants_run_adaptive_sessions_to_their_end(sqlite_url, t
     rows = exported(sqlite_url, "stairs")
     per_session = {row["participant"] for row in rows}
     assert len(per_session) == 3 and all(row["procedure"] for row in rows)
+
+
+def test_a_design_edited_mid_session_keeps_the_started_sessions_procedures(database_url, tmp_path):
+    # A session started on version 1 goes on by version 1's staircases after the design is
+    # edited (other starts, other steps) and reloaded; a new participant starts on version 2.
+    folder = site(tmp_path, two_staircases())
+    says_yes = observer(3)
+    with app_client(database_url, folder, render_workers=1) as client:
+        state = start(client, "stairs", "before-the-edit")
+        token = state["token"]
+        for _ in range(3):
+            index = state["next_index"]
+            trial = trial_row(database_url, token, index)
+            chosen = "shorter" if says_yes(trial.x) else "longer"
+            assert answer(client, token, index, position(trial, chosen)).status_code == 200
+            state = state_of(client, token)
+        edited = two_staircases().replace("start: 8", "start: 10").replace("[2, 1]", "[1]")
+        (folder / "stairs.yaml").write_text(edited)
+        client.app.state.registry.reload()
+        while state["next_index"] is not None:  # the rest of the session, after the edit
+            index = state["next_index"]
+            trial = trial_row(database_url, token, index)
+            chosen = "shorter" if says_yes(trial.x) else "longer"
+            assert answer(client, token, index, position(trial, chosen)).status_code == 200
+            state = state_of(client, token)
+        newcomer = start(client, "stairs", "after-the-edit")
+        assert newcomer["version"] == 2 and state["version"] == 1
+        first = trial_row(database_url, newcomer["token"], newcomer["next_index"])
+        assert first.x in (10.0, 12.0)  # version 2's starts (model 10, linear 12)
+    rows = [row for row in exported(database_url, "stairs") if row["version"] == 1]
+    for name, settings in {
+        "model": dict(start=8, down=1),
+        "linear": dict(start=12, down=2),
+    }.items():
+        stair = Staircase(
+            grid=range(7, 14), up=1, steps=[2, 1], stop_reversals=4, stop_trials=9, **settings
+        )
+        for row in (row for row in rows if row["procedure"] == name):
+            assert row["x"] == stair.value  # version 1's rule, before and after the edit
+            stair.update(row["yes"] == 1)
+        assert stair.value is None

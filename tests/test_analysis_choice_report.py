@@ -170,10 +170,6 @@ def test_no_choice_trials_is_an_error():
 
 
 def test_with_threshold_estimates(adaptive):
-    try:
-        from perceptlab.analysis import threshold_estimates  # noqa: F401
-    except (ImportError, AttributeError):
-        pytest.skip("perceptlab.analysis.threshold_estimates is not in this checkout yet")
     page = choice_report(adaptive, title="Estimated", group="profile", n_boot=50)
     assert "Adaptive procedures: thresholds" in page and "pooled" in page
 
