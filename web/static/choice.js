@@ -6,6 +6,7 @@
 
 import { isTouch } from "./device.js";
 import { t } from "./messages.js";
+import { mayPlay, sizeVideo } from "./playback.js";
 
 export const info = {
   name: "choose-clip",
@@ -156,23 +157,11 @@ class ChoiceTrial {
   }
 
   sizeClips() {
-    const width = this.params.clip_width_px;
-    for (const video of this.videos) {
-      Object.assign(video.style, {
-        width: width ? `${width}px` : "",
-        maxWidth: width ? "none" : "",
-        height: width ? "auto" : "",
-      });
-    }
+    for (const video of this.videos) sizeVideo(video, this.params.clip_width_px);
   }
 
   canPlay() {
-    if (this.ended || this.playing || this.answered) return false;
-    const phase = document.body.dataset.phase;
-    if (phase === "loading") return false;
-    if (this.plays === 0) return phase === "ready";
-    const { replays, max_plays: maxPlays } = this.params.playback;
-    return replays && this.plays < maxPlays;
+    return mayPlay(this, this.params.playback);
   }
 
   async play(pressedAt = performance.now()) {

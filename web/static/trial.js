@@ -5,6 +5,7 @@
 
 import { isTouch } from "./device.js";
 import { t } from "./messages.js";
+import { mayPlay, sizeVideo } from "./playback.js";
 import { buildLikert, buildSlider } from "./rating.js";
 import { buildScales } from "./scales.js";
 
@@ -131,23 +132,12 @@ class ClipTrial {
     }
   }
 
-  // Clips at the design's physical width once the screen is calibrated, else at their own size.
   sizeClip() {
-    const width = this.params.clip_width_px;
-    Object.assign(this.video.style, {
-      width: width ? `${width}px` : "",
-      maxWidth: width ? "none" : "",
-      height: width ? "auto" : "",
-    });
+    sizeVideo(this.video, this.params.clip_width_px);
   }
 
   canPlay() {
-    if (this.ended || this.playing || this.answered) return false;
-    const phase = document.body.dataset.phase;
-    if (phase === "loading") return false;
-    if (this.plays === 0) return phase === "ready";
-    const { replays, max_plays: maxPlays } = this.params.playback;
-    return replays && this.plays < maxPlays;
+    return mayPlay(this, this.params.playback);
   }
 
   play(pressedAt = performance.now()) {
