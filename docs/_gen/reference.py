@@ -45,15 +45,21 @@ def first_attribute(modules: list[str], name: str):
 
 
 def md(text: str | None) -> str:
-    """Plain text (argparse help, schema descriptions) made safe for a Markdown table cell."""
+    """Plain text (argparse help, schema descriptions, docstrings) made safe for a Markdown
+    table cell: Sphinx roles (:func:`x`) become code, and outside code nothing is markup."""
     if not text:
         return ""
     text = " ".join(str(text).split())
-    return re.sub(r"([\\*_|<>\[\]])", r"\\\1", text)
+    text = re.sub(r":[a-z]+:`~?([^`]+)`", r"`\1`", text)
+    parts = re.split(r"(`[^`]*`)", text)
+    return "".join(
+        part if part.startswith("`") else re.sub(r"([\\*_|<>\[\]])", r"\\\1", part)
+        for part in parts
+    )
 
 
 def code(text) -> str:
-    text = str(text).replace("|", "\\|")
+    text = str(text)
     return f"`` {text} ``" if "`" in text else f"`{text}`"
 
 
@@ -158,7 +164,10 @@ def cli_page() -> str:
             out.append(md(help_text[0].upper() + help_text[1:]) + ".\n\n")
         if sub.description and sub.description != help_text:
             out.append(md(sub.description) + "\n\n")
-        usage = sub.format_usage().removeprefix("usage: ").rstrip()
+        prefix = "usage: "
+        lines = sub.format_usage().removeprefix(prefix).rstrip().split("\n")
+        lines[1:] = [line.removeprefix(" " * len(prefix)) for line in lines[1:]]
+        usage = "\n".join(lines)
         out.append(f"```text\n{usage}\n```\n\n")
         rows = _argument_rows(sub)
         if rows:
@@ -207,8 +216,8 @@ CONSTRAINTS = {
     "exclusiveMaximum": "< {}",
     "minLength": "at least {} characters",
     "maxLength": "at most {} characters",
-    "minItems": "at least {} items",
-    "maxItems": "at most {} items",
+    "minItems": "items: at least {}",
+    "maxItems": "items: at most {}",
     "pattern": "matches {}",
 }
 
@@ -341,7 +350,8 @@ def settings_page() -> str:
         names = list(getattr(alias, "choices", None) or []) or [f"{prefix}{name}".upper()]
         default = field.get_default(call_default_factory=True)
         shown = "" if default is None else code(json.dumps(default, default=str))
-        kind = getattr(field.annotation, "__name__", None) or str(field.annotation)
+        annotation = field.annotation
+        kind = annotation.__name__ if isinstance(annotation, type) else str(annotation)
         kind = kind.replace("typing.", "").replace("pathlib.", "")
         facts = [f"{type(m).__name__.lower()} {getattr(m, type(m).__name__.lower(), '')}"
                  for m in field.metadata if type(m).__name__ in ("Ge", "Gt", "Le", "Lt")]
