@@ -2,9 +2,10 @@
 // clips are fetched while the participant rates the current one.
 
 export class ClipLoader {
-  constructor(onFailure = () => {}) {
+  constructor(onFailure = () => {}, fetch = (...args) => globalThis.fetch(...args)) {
     this.loading = new Map();
     this.onFailure = onFailure;
+    this.fetch = fetch;
   }
 
   load(url) {
@@ -26,7 +27,7 @@ export class ClipLoader {
     let wait = 500;
     for (let attempt = 1; ; attempt += 1) {
       try {
-        const reply = await fetch(url);
+        const reply = await this.fetch(url);
         if (!reply.ok) throw new Error(`HTTP ${reply.status}`);
         return URL.createObjectURL(await reply.blob());
       } catch (error) {

@@ -36,8 +36,13 @@ function rowOf(row) {
   const tr = document.createElement("tr");
   tr.dataset.participant = row.participant;
   tr.className = `participant status-${row.status}${row.excluded ? " excluded" : ""}`;
-  const between = Object.entries(row.between).map(([k, v]) => `${k}=${v}`).join(", ") || "all";
-  const others = Object.entries(row.panel).map(([k, v]) => `${k}=${v}`).join(" ");
+  const between =
+    Object.entries(row.between)
+      .map(([k, v]) => `${k}=${v}`)
+      .join(", ") || "all";
+  const others = Object.entries(row.panel)
+    .map(([k, v]) => `${k}=${v}`)
+    .join(" ");
   tr.append(
     cell(row.participant),
     cell(row.version),

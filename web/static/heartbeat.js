@@ -3,7 +3,7 @@
 // fails is not retried: the next one says the same.
 const INTERVAL_MS = 20_000;
 
-export function startHeartbeat(token, over) {
+export function startHeartbeat(token, over, { document, fetch }) {
   const beat = () => {
     if (document.hidden || over()) return;
     fetch(`/api/participants/${token}/heartbeat`, { method: "POST" }).catch(() => {});

@@ -1,55 +1,22 @@
 // The outbox: every response and event waits in localStorage until the server acknowledges it,
 // so a reload, a lost network or a restarted server loses nothing. Items are sent one at a time,
-// in order, with backoff (or after the server's Retry-After, when it is busy); the server
-// deduplicates retries by their idempotency key.
+// in order, on the page's one retry policy (retry.js: backoff, or the server's Retry-After when it
+// is busy); the server deduplicates retries by their idempotency key.
 //
 // An answer the server refuses (a 4xx no retry can change) stops the queue there: the outbox
 // keeps it and tells the page (`onRefused`), which decides what becomes of it and of the answers
 // after it (`setAside` keeps them apart, unsent, and lets the queue go on). A refused event is
 // only logged: events never change the course of the session.
 
-import { storage } from "./storage.js";
-
-const FIRST_BACKOFF_MS = 250;
-const MAX_BACKOFF_MS = 8000;
-const MAX_RETRY_AFTER_MS = 120_000;
-// A request the network swallowed (a dropped link, not a refused one) must not stall the queue.
-const REQUEST_TIMEOUT_MS = 15000;
-
-// Worth trying again later: the server failed, is busy (503), asked us to slow down (429), or the
-// request timed out on its way (408).
-export function isTransient(status) {
-  return status >= 500 || status === 408 || status === 429;
-}
-
-// How long to wait before the next attempt: the server's Retry-After (seconds or an HTTP date),
-// else `backoff`. Returns [milliseconds, whether the server asked for it].
-export function retryWait(reply, backoff) {
-  const header = reply?.headers.get("Retry-After");
-  if (header) {
-    const seconds = Number(header);
-    const ms = Number.isFinite(seconds) ? seconds * 1000 : Date.parse(header) - Date.now();
-    if (ms >= 0) return [Math.min(ms, MAX_RETRY_AFTER_MS), true];
-  }
-  return [backoff, false];
-}
-
-// The server's reason, from the API's JSON error ({"detail": [{"msg": ...}]}) or any other body.
-export async function refusalMessage(reply) {
-  const text = await reply.text().catch(() => "");
-  try {
-    const detail = JSON.parse(text).detail;
-    if (typeof detail === "string") return detail;
-    if (detail?.[0]?.msg) return detail[0].msg;
-  } catch {
-    // not JSON: a proxy's or a server's plain error page
-  }
-  return `HTTP ${reply.status}`;
-}
+import { JSON_HEADERS, refusalMessage, request } from "./api.js";
+import { Backoff, isTransient, retryWait } from "./retry.js";
 
 export class Outbox {
-  constructor(key, { onChange = () => {}, onRefused = () => {} } = {}) {
+  // `storage` keeps the queue (localStorage, storage.js); `fetch` sends it.
+  constructor(key, { storage, fetch, onChange = () => {}, onRefused = () => {} }) {
     this.key = key;
+    this.storage = storage;
+    this.fetch = fetch;
     this.onChange = onChange;
     this.onRefused = onRefused;
     this.items = JSON.parse(storage.getItem(key) || "[]");
@@ -79,7 +46,7 @@ export class Outbox {
 
   save() {
     if (this.stopped) return; // another tab owns this session's outbox now
-    storage.setItem(this.key, JSON.stringify(this.items));
+    this.storage.setItem(this.key, JSON.stringify(this.items));
     this.changed();
   }
 
@@ -105,23 +72,24 @@ export class Outbox {
   }
 
   async drain() {
-    let backoff = FIRST_BACKOFF_MS;
+    const backoff = new Backoff();
     while (this.items.length && !this.stopped && !this.refused) {
       const item = this.items[0];
-      const outcome = await send(item);
+      const outcome = await send(this.fetch, item);
       if (this.stopped) return;
       if (outcome.wait !== undefined) {
         this.failures += 1;
-        const [ms, asked] = retryWait(outcome.reply, backoff);
+        const [ms, asked] = retryWait(outcome.reply, backoff.ms);
         this.waiting = ms;
         this.changed();
         const woken = await this.sleep(ms, !asked);
         this.waiting = 0;
-        backoff = woken ? FIRST_BACKOFF_MS : Math.min(backoff * 2, MAX_BACKOFF_MS);
+        if (woken) backoff.reset();
+        else backoff.grow();
         continue;
       }
       this.failures = 0;
-      backoff = FIRST_BACKOFF_MS;
+      backoff.reset();
       if (outcome.refused && item.kind === "response") {
         this.refused = { item, status: outcome.status, message: outcome.message };
         this.changed();
@@ -140,8 +108,8 @@ export class Outbox {
     const taken = this.items.filter(predicate);
     this.items = this.items.filter((item) => !predicate(item));
     if (!this.stopped && taken.length) {
-      const kept = JSON.parse(storage.getItem(`${this.key}.refused`) || "[]");
-      storage.setItem(`${this.key}.refused`, JSON.stringify([...kept, ...taken]));
+      const kept = JSON.parse(this.storage.getItem(`${this.key}.refused`) || "[]");
+      this.storage.setItem(`${this.key}.refused`, JSON.stringify([...kept, ...taken]));
     }
     this.refused = null;
     this.save();
@@ -172,22 +140,13 @@ export class Outbox {
 }
 
 // {} when stored; {wait, reply} to try again; {refused, status, message} when no retry can help.
-async function send(item) {
-  let reply;
-  const abort = new AbortController();
-  const timer = setTimeout(() => abort.abort(), REQUEST_TIMEOUT_MS);
-  try {
-    reply = await fetch(item.url, {
-      method: "POST",
-      headers: { "Content-Type": "application/json" },
-      body: JSON.stringify(item.body),
-      signal: abort.signal,
-    });
-  } catch {
-    return { wait: true, reply: null }; // offline, timed out or the server is down
-  } finally {
-    clearTimeout(timer);
-  }
+async function send(fetch, item) {
+  const reply = await request(fetch, item.url, {
+    method: "POST",
+    headers: JSON_HEADERS,
+    body: JSON.stringify(item.body),
+  });
+  if (!reply) return { wait: true, reply: null }; // offline, timed out or the server is down
   if (reply.ok) return {};
   if (isTransient(reply.status)) return { wait: true, reply };
   return { refused: true, status: reply.status, message: await refusalMessage(reply) };

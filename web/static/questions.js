@@ -10,7 +10,9 @@ function field(question, index) {
   set.className = "question-item";
   const legend = document.createElement("legend");
   legend.id = `${id}-text`;
-  legend.textContent = question.required ? question.text : `${question.text} ${t("questions.optional")}`;
+  legend.textContent = question.required
+    ? question.text
+    : `${question.text} ${t("questions.optional")}`;
   set.append(legend);
   const choices =
     question.type === "choice"
@@ -27,7 +29,12 @@ function field(question, index) {
     for (const [value, label] of choices) {
       const wrap = document.createElement("label");
       const input = document.createElement("input");
-      Object.assign(input, { type: "radio", name: question.name, value, required: question.required });
+      Object.assign(input, {
+        type: "radio",
+        name: question.name,
+        value,
+        required: question.required,
+      });
       wrap.append(input, document.createTextNode(` ${label}`));
       group.append(wrap);
     }
@@ -87,4 +94,19 @@ export function ask(container, questions, send) {
       resolve(answers);
     });
   });
+}
+
+// The questionnaire items of one moment ("before" the instructions, "after" the last trial)
+// that the session has not answered yet (a reload asks only the rest), on the questions screen.
+export async function askQuestions(session, when) {
+  const items = (session.config.questions || []).filter((question) => question.when === when);
+  if (!items.length) return;
+  const url = `/api/participants/${session.state.token}/answers`;
+  const { answered } = await session.api(url);
+  const due = items.filter((question) => !answered.includes(question.name));
+  if (!due.length) return;
+  session.screens.show("questions");
+  await ask(session.$("questions-form"), due, (answers) =>
+    session.api(url, { method: "POST", body: JSON.stringify({ answers }) }),
+  );
 }

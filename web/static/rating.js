@@ -69,9 +69,7 @@ export function buildLikert(container, scale, onAnswer, labelId, _say, { record 
     focus() {
       (buttons.find((b) => b.getAttribute("aria-checked") === "true") || buttons[0]).focus();
     },
-    hint: isTouch()
-      ? t("rate.likert_touch")
-      : t("rate.likert_keys", { points: scale.points }),
+    hint: isTouch() ? t("rate.likert_touch") : t("rate.likert_keys", { points: scale.points }),
     setEnabled(enabled) {
       for (const button of buttons) button.disabled = !enabled;
     },
