@@ -12,13 +12,15 @@ Nothing in reference/ is written by hand, except its index page:
 - reference/participant-api.md: from the participant routes' OpenAPI, by FastAPI;
 - explanation/benchmarks.md and reference/stimuli.md: bench/README.md and stimuli/README.md.
 
-Where a module's place may change, each lookup names the places to try, newest first.
+Each function is looked up where the `perceptlab` command imports it from (read from the
+command's source), so the pages follow the code when modules move.
 """
 
 from __future__ import annotations
 
 import argparse
 import importlib
+import importlib.util
 import inspect
 import json
 import os
@@ -42,6 +44,33 @@ def first_attribute(modules: list[str], name: str):
         if hasattr(found, name):
             return getattr(found, name), module
     raise RuntimeError(f"docs: none of {modules} has {name!r}; update docs/_gen/reference.py")
+
+
+def cli_imports(name: str) -> list[str]:
+    """The modules the `perceptlab` command imports `name` from, read from its source (a module
+    server/cli.py, or a package server/cli/ with one module per command group)."""
+    import ast
+
+    spec = importlib.util.find_spec("perceptlab.server.cli")
+    if spec is None or spec.origin is None:
+        return []
+    origin = Path(spec.origin)
+    files = sorted(origin.parent.rglob("*.py")) if origin.name == "__init__.py" else [origin]
+    found = []
+    for file in files:
+        package = "perceptlab.server.cli" if origin.name == "__init__.py" else "perceptlab.server"
+        if origin.name == "__init__.py":
+            package = ".".join([package, *file.relative_to(origin.parent).parent.parts])
+        for node in ast.walk(ast.parse(file.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.ImportFrom) and any(a.name == name for a in node.names):
+                if node.level:
+                    base = package.split(".")[: len(package.split(".")) - node.level + 1]
+                    module = ".".join([*base, node.module] if node.module else base)
+                else:
+                    module = node.module
+                if module not in found:
+                    found.append(module)
+    return found
 
 
 def md(text: str | None) -> str:
@@ -261,7 +290,7 @@ def _object_table(name: str, schema: dict) -> str:
 
 def schema_page() -> tuple[str, str]:
     json_schema, where = first_attribute(
-        ["perceptlab.server.design.schema", "perceptlab.server.design"], "json_schema"
+        [*cli_imports("json_schema"), "perceptlab.server.design.schema"], "json_schema"
     )
     schema = json_schema()
     text = json.dumps(schema, indent=1) + "\n"
@@ -289,7 +318,7 @@ def schema_page() -> tuple[str, str]:
 
 def export_page() -> str:
     column_docs, where = first_attribute(
-        ["perceptlab.server.data.export", "perceptlab.server.study.export"], "column_docs"
+        ["perceptlab.server.data.export", "perceptlab.server.data.export"], "column_docs"
     )
     placeholders = {
         "FACTOR": "one column per factor",
