@@ -3,38 +3,38 @@ planned contrasts under an explicit error model, descriptives, linear mixed mode
 reports. A library: it never imports ``server``.
 
 The names below load on first use, so ``perceptlab.analysis.cli`` (and ``perceptlab --help``)
-start without pandas or scipy. ``to_html`` lives in :mod:`perceptlab.analysis.report`.
+start without pandas or scipy. ``to_html`` lives in :mod:`perceptlab.analysis.report.html`.
 """
 
 from importlib import import_module
 
 _EXPORTS = {
     # choice (2AFC) trials and their report
-    "pair_proportions": "choice",
-    "order_bias": "choice",
-    "bradley_terry": "scale_values",
-    "bradley_terry_test": "scale_values",
-    "choice_report": "choice_html",
-    "choice_figures": "choice_html",
-    "RMAnova": "anova",
-    "rm_anova": "anova",
-    "descriptives": "descriptives",
-    "MixedResult": "mixed",
-    "mixed_model": "mixed",
-    "mixed_pairwise": "mixed",
-    "pairwise": "posthoc",
-    "planned_contrasts": "planned",
-    "analyze": "result",
-    "to_text": "text",
+    "pair_proportions": "choice.proportions",
+    "order_bias": "choice.proportions",
+    "bradley_terry": "choice.scale_values",
+    "bradley_terry_test": "choice.scale_values",
+    "choice_report": "choice.report",
+    "choice_figures": "choice.report",
+    "RMAnova": "anova.repeated_measures",
+    "rm_anova": "anova.repeated_measures",
+    "descriptives": "anova.descriptives",
+    "MixedResult": "mixed.model",
+    "mixed_model": "mixed.model",
+    "mixed_pairwise": "mixed.model",
+    "pairwise": "anova.posthoc",
+    "planned_contrasts": "anova.planned",
+    "analyze": "report.result",
+    "to_text": "report.text",
     # adaptive procedures and threshold estimates
-    "Observer": "observers",
-    "QuestPlus": "quest",
-    "Staircase": "staircase",
-    "fit_psychometric": "psychometric",
-    "psychometric": "psychometric",
-    "simulate_observer": "observers",
-    "threshold_estimates": "thresholds",
-    "track_reversals": "staircase",
+    "Observer": "adaptive.observers",
+    "QuestPlus": "adaptive.quest",
+    "Staircase": "adaptive.staircase",
+    "fit_psychometric": "adaptive.psychometric",
+    "psychometric": "adaptive.psychometric",
+    "simulate_observer": "adaptive.observers",
+    "threshold_estimates": "adaptive.thresholds",
+    "track_reversals": "adaptive.staircase",
 }
 __all__ = sorted(_EXPORTS)
 

@@ -1,6 +1,6 @@
 """Command-line front end of the analysis, for ``perceptlab analyze`` to delegate to.
 
-``server/cli.py`` wires it as::
+``server/cli/__init__.py`` wires it as::
 
     sub = subparsers.add_parser("analyze", help="repeated-measures ANOVA and post hoc")
     analysis.cli.add_arguments(sub)
@@ -183,8 +183,8 @@ def render(frame, args, call: dict | None = None) -> str:
 
     Raises ValueError for a bad column or factor name (the message names it).
     """
-    from .result import analyze
-    from .text import to_text
+    from perceptlab.analysis.report.result import analyze
+    from perceptlab.analysis.report.text import to_text
 
     call = call if call is not None else library_call(given_options(args))
     result = analyze(
@@ -199,7 +199,9 @@ def render(frame, args, call: dict | None = None) -> str:
     if fmt == "json":
         return json.dumps(result, indent=2, allow_nan=False, ensure_ascii=False) + "\n"
     if fmt == "html":
-        from .report import to_html  # matplotlib is only needed for this format
+        from perceptlab.analysis.report.html import (
+            to_html,  # matplotlib is only needed for this format
+        )
 
         return to_html(result, title=getattr(args, "title", None))
     return to_text(result)

@@ -1,7 +1,7 @@
 """Blink–smile timing (thesis Ch5): blink events, distances to smile onset/offset, surrogate
 blink series from shuffled inter-blink intervals, paired t-tests with Cohen's d.
 (Placing blinks in a smile animation by the thesis's guideline is
-:func:`perceptlab.stimuli.placement.place_blinks`.)
+:func:`perceptlab.stimuli.models.placement.place_blinks`.)
 
 Notes
 -----

@@ -24,7 +24,7 @@ import pandas as pd
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from perceptlab.analysis.anova import rm_anova  # noqa: E402
+from perceptlab.analysis.anova.repeated_measures import rm_anova  # noqa: E402
 from statsmodels.stats.anova import AnovaRM  # noqa: E402
 
 FACTORS = ["A", "B", "D", "E"]  # "C" is reserved by patsy, which AnovaRM uses

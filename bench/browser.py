@@ -72,7 +72,7 @@ def session(page, url: str) -> list[str]:
 def demo_folder(root: Path) -> Path:
     """The demo design (YAML and stimulus CSV) in a folder of its own, its clips built."""
     from perceptlab.server.design.loading import load_design
-    from perceptlab.stimuli.build import ClipSpec, build_clips
+    from perceptlab.stimuli.pipeline.build import ClipSpec, build_clips
 
     folder = root / "experiments"
     folder.mkdir()

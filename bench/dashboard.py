@@ -25,11 +25,11 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from harness import design_folder, fresh_database  # noqa: E402
+from perceptlab.server.catalog.registry import Registry  # noqa: E402
+from perceptlab.server.data.export import export_rows  # noqa: E402
+from perceptlab.server.review import roster as roster_module  # noqa: E402
 from perceptlab.server.store.db import make_engine, make_sessionmaker  # noqa: E402
 from perceptlab.server.store.models import Participant, Response, Trial  # noqa: E402
-from perceptlab.server.study import roster as roster_module  # noqa: E402
-from perceptlab.server.study.export import export_rows  # noqa: E402
-from perceptlab.server.study.registry import Registry  # noqa: E402
 from sqlalchemy import insert, select  # noqa: E402
 
 SLUG = "load-48"

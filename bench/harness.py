@@ -56,7 +56,7 @@ def fresh_database(kind: str, folder: Path, server_url: str = POSTGRES) -> Itera
 def design_folder(design: Path = LOAD_DESIGN) -> Iterator[Path]:
     """A temporary experiments folder holding `design` with its clips built."""
     from perceptlab.server.design.loading import load_design
-    from perceptlab.stimuli.build import ClipSpec, build_clips
+    from perceptlab.stimuli.pipeline.build import ClipSpec, build_clips
 
     with tempfile.TemporaryDirectory(prefix="perceptlab-bench-") as tmp:
         folder = Path(tmp) / "experiments"
@@ -167,7 +167,8 @@ NGINX = Path("/usr/sbin/nginx")
 
 class Nginx:
     """Debian's nginx running the shipped deploy/nginx.conf in front of local upstreams (as
-    tests/test_multi_instance.py runs it): only the upstreams, the port and the log change."""
+    tests/server/http/test_multi_instance.py runs it): only the upstreams, the port and the log
+    change."""
 
     def __init__(self, folder: Path, upstream_ports: list[int]) -> None:
         if not NGINX.exists():

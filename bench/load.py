@@ -50,7 +50,7 @@ from harness import (  # noqa: E402
     machine_cpu,
     stored_count,
 )
-from perceptlab.server.simulate import simulate  # noqa: E402
+from perceptlab.server.planning.bots import simulate  # noqa: E402
 from perceptlab.server.store.db import make_engine  # noqa: E402
 
 TRIALS = 48

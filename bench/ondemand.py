@@ -1,4 +1,4 @@
-"""Time clips rendered on demand (server/study/rendering.py) against the offline build of the same
+"""Time clips rendered on demand (server/catalog/rendering.py) against the offline build of the same
 clips: latency of ``Renderer.ensure`` for a clip not on disk, and clips per second.
 
 Run: ``python bench/ondemand.py [--clips 26] [--repeats 3] [--workers 1 2]``. The clips are
@@ -34,11 +34,11 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from perceptlab.server.catalog.rendering import Renderer  # noqa: E402
 from perceptlab.server.design.adaptive import clip_file  # noqa: E402
 from perceptlab.server.design.schema import Clips  # noqa: E402
-from perceptlab.server.study.rendering import Renderer  # noqa: E402
-from perceptlab.stimuli.build import ClipSpec, build_clips  # noqa: E402
-from perceptlab.stimuli.recordings import blink_data  # noqa: E402
+from perceptlab.stimuli.models.recordings import blink_data  # noqa: E402
+from perceptlab.stimuli.pipeline.build import ClipSpec, build_clips  # noqa: E402
 
 CLIPS = Clips(fps=30, width=320, height=240)
 SIZE = (CLIPS.fps, CLIPS.width, CLIPS.height)

@@ -40,10 +40,10 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from perceptlab.stimuli.build import ClipSpec, build_clips  # noqa: E402
-from perceptlab.stimuli.mesh_render import clear_caches, use_renderer  # noqa: E402
-from perceptlab.stimuli.recordings import blink_data  # noqa: E402
-from perceptlab.stimuli.workers import default_jobs  # noqa: E402
+from perceptlab.stimuli.mesh.views import clear_caches, use_renderer  # noqa: E402
+from perceptlab.stimuli.models.recordings import blink_data  # noqa: E402
+from perceptlab.stimuli.pipeline.build import ClipSpec, build_clips  # noqa: E402
+from perceptlab.stimuli.pipeline.workers import default_jobs  # noqa: E402
 
 FACTORS = ("profile", "duration", "character")
 

@@ -1,7 +1,8 @@
 """The participant-facing texts, from one catalog per language (`web/messages/LANG.json`).
 
 A catalog maps a key to a text with `{name}` placeholders. English is complete by definition;
-`tests/test_messages.py` checks that every shipped language has every key with the same
+`tests/server/design/test_messages.py` checks that every shipped language has every key with the
+same
 placeholders, so a participant never meets a stray English sentence in a translated study.
 A design in another language (`language: he`) gives every text itself (`texts:`), and any
 design may reword a text of its language's catalog the same way.

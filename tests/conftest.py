@@ -20,7 +20,13 @@ from sqlalchemy import create_engine, text
 
 ROOT = Path(__file__).resolve().parent.parent
 EXPERIMENTS = ROOT / "experiments"
-DESIGNS = Path(__file__).resolve().parent / "designs"
+TESTS = ROOT / "tests"
+DESIGNS = TESTS / "designs"
+# Test modules share helpers by module name (`from test_api import start`): every folder of
+# tests is importable, whichever was collected first.
+for _folder in sorted({path.parent for path in TESTS.rglob("test_*.py")}):
+    if str(_folder) not in sys.path:
+        sys.path.append(str(_folder))
 POSTGRES_URL = os.environ.get(
     "PERCEPTLAB_TEST_POSTGRES_URL", "postgresql+psycopg://postgres@127.0.0.1:5432/test"
 )
@@ -83,7 +89,7 @@ def sqlite_url(tmp_path) -> str:
 
 def build_design_clips(yaml_path: Path) -> None:
     from perceptlab.server.design.loading import load_design
-    from perceptlab.stimuli.build import ClipSpec, build_clips
+    from perceptlab.stimuli.pipeline.build import ClipSpec, build_clips
 
     loaded = load_design(yaml_path, check_files=False)
     design = loaded.design

@@ -14,7 +14,7 @@ def modules() -> list[str]:
     for package in PACKAGES:
         root = importlib.import_module(package)
         out.append(package)
-        out += [f"{package}.{m.name}" for m in pkgutil.iter_modules(root.__path__)]
+        out += [m.name for m in pkgutil.walk_packages(root.__path__, prefix=f"{package}.")]
     return out
 
 

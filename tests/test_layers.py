@@ -19,22 +19,37 @@ FOLDERS = {
     "perceptlab.migrations": ROOT / "migrations",
 }
 # A part may import the parts listed for it (and itself); anything not perceptlab is free.
+BASE = {"perceptlab.server.refusal", "perceptlab.server.config"}
+# The study's features (server/<feature>/) may use each other, the design, the store and the
+# libraries; never the HTTP layer or the command line, which sit on top of them.
+FEATURES = [
+    "perceptlab.server.catalog",
+    "perceptlab.server.participation",
+    "perceptlab.server.data",
+    "perceptlab.server.review",
+    "perceptlab.server.planning",
+    "perceptlab.server.panels",
+]
+FEATURE_MAY_USE = {
+    *BASE,
+    *FEATURES,
+    "perceptlab.server.schemas",
+    "perceptlab.server.messages",
+    "perceptlab.server.design",
+    "perceptlab.server.store",
+    "perceptlab.analysis",
+    "perceptlab.stimuli",
+}
 ALLOWED = {
     "perceptlab.analysis": set(),
     "perceptlab.stimuli": set(),
     "perceptlab.server.refusal": set(),
     "perceptlab.server.config": set(),
     "perceptlab.server.messages": set(),  # the participant's texts: a design names its language
+    "perceptlab.server.schemas": {"perceptlab.server.refusal"},  # the API's shapes
     "perceptlab.server.design": {"perceptlab.server.refusal", "perceptlab.server.messages"},
-    "perceptlab.server.store": {"perceptlab.server.config", "perceptlab.server.refusal"},
-    "perceptlab.server.study": {
-        "perceptlab.server.refusal",
-        "perceptlab.server.config",
-        "perceptlab.server.design",
-        "perceptlab.server.store",
-        "perceptlab.analysis",
-        "perceptlab.stimuli",
-    },
+    "perceptlab.server.store": BASE,
+    **{feature: FEATURE_MAY_USE for feature in FEATURES},
     "perceptlab.migrations": {"perceptlab.server.config", "perceptlab.server.store"},
 }
 GENERIC = {"server", "analysis", "stimuli", "migrations", "web"}
@@ -82,7 +97,7 @@ def test_imports_respect_the_layers(name: str, path: Path) -> None:
     generic = {module for module in imported if module.split(".")[0] in GENERIC}
     assert not generic, f"{path}: imports generic top-level names {sorted(generic)}"
     part = _part(name)
-    if part is None:  # the http layer, the CLI and the simulator may use every part
+    if part is None:  # the http layer and the command line may use every part
         return
     allowed = ALLOWED[part] | {part}
     bad = {

@@ -4,7 +4,7 @@ A choice trial plays two clips and asks which one looked more natural. Its two c
 fixed `pairs` of the design's stimuli, or from an adaptive procedure (`adaptive`) that chooses
 the value `x` of one `make` parameter from the participant's answers so far: a transformed
 up-down staircase (Levitt 1971) or QUEST+ (Watson 2017). The procedures themselves are in
-`perceptlab.analysis` (pure and deterministic); `server/study/adaptive.py` runs them.
+`perceptlab.analysis` (pure and deterministic); `server/participation/adaptive.py` runs them.
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ Name = Annotated[str, Field(min_length=1, max_length=64, pattern=r"^[A-Za-z0-9_.
 MakeValue = str | int | float
 GRID_MAX = 2000  # values of one grid: more would be a typo, and a prior too large to update
 # QUEST+'s likelihood table (x values x thresholds x slopes) at most: the analysis's QuestPlus
-# refuses more (perceptlab.analysis.quest.MAX_TABLE; a test keeps the two equal), and the
+# refuses more (perceptlab.analysis.adaptive.quest.MAX_TABLE; a test keeps the two equal), and the
 # design is refused when it loads, with its place in the file, not when a session starts.
 QUEST_TABLE_MAX = 2_000_000
 

@@ -11,7 +11,7 @@ from perceptlab.server.design.schedule import between_cells
 from perceptlab.server.design.schema import Design
 
 Found = list[tuple[tuple, str]]
-# The export's columns of choice trials (`study/export_choice.py` documents them; a test keeps
+# The export's columns of choice trials (`data/export_choice.py` documents them; a test keeps
 # the two lists equal): a factor of a choice design named so would have no column of its own.
 EXPORT_COLUMNS = ("trial_type", "first", "second", "chosen", "unchosen", "order", "procedure")
 EXPORT_COLUMNS += ("x", "yes", "chosen_level", "unchosen_level")

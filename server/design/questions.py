@@ -1,6 +1,6 @@
 """Questionnaire items a design asks before and/or after the trials (`questions:`): e.g. age,
 gender, handedness, corrected vision. Each item is one of four kinds; an answer is checked
-against its item on the server (`server/study/answers.py`) as strictly as a rating.
+against its item on the server (`server/participation/answers.py`) as strictly as a rating.
 """
 
 from __future__ import annotations

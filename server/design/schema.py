@@ -215,7 +215,7 @@ class Calibration(Strict):
 
 class Analysis(Strict):
     """The analysis the experimenter declares in advance (run by `perceptlab analyze SLUG` and
-    the dashboard's report; `perceptlab.server.study.analysis_plan` turns it into the call).
+    the dashboard's report; `perceptlab.server.planning.analysis_plan` turns it into the call).
 
     model: the post hocs' error model, `multivariate` (afex's default), `univariate` (aov
     strata, Satterthwaite df), or `mixed` (a trial-level linear mixed model with `random`
@@ -258,7 +258,7 @@ class Analysis(Strict):
     @classmethod
     def _contrasts_written_form(cls, value: list[str]) -> list[str]:
         # the form only (the design layer does not import the analysis); the analysis parses
-        # it fully (perceptlab.analysis.contrast_spec) and checks factors and weight counts
+        # it fully (perceptlab.analysis.anova.contrast_spec) and checks factors and weight counts
         name, num = r"[A-Za-z_]\w*", r"[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?(/\d+)?"
         item = rf"[^:;=]+:\s*{num}(\s*,\s*{num})*"
         form = (

@@ -8,6 +8,9 @@ from contextlib import asynccontextmanager
 import anyio.to_thread
 from fastapi import FastAPI
 from fastapi.staticfiles import StaticFiles
+from perceptlab.server.catalog.adaptive_clips import AdaptiveClips
+from perceptlab.server.catalog.registry import Registry
+from perceptlab.server.catalog.rendering import Renderer
 from perceptlab.server.config import Settings, get_settings
 from perceptlab.server.http.design_watch import watching
 from perceptlab.server.http.errors import install_error_handlers
@@ -16,9 +19,6 @@ from perceptlab.server.http.routes import admin, api, pages, people
 from perceptlab.server.http.security import install_security
 from perceptlab.server.store.db import Database, make_engine
 from perceptlab.server.store.migrate import is_current
-from perceptlab.server.study.adaptive_clips import AdaptiveClips
-from perceptlab.server.study.registry import Registry
-from perceptlab.server.study.rendering import Renderer
 
 from perceptlab import __version__
 

@@ -11,12 +11,12 @@ from collections.abc import Callable
 from typing import Annotated, Any, TypeVar
 
 from fastapi import Depends, Path, Request
+from perceptlab.server.catalog.registry import Registry, Served
 from perceptlab.server.design.schema import Design
+from perceptlab.server.participation.participants import find_participant
 from perceptlab.server.refusal import Refusal
 from perceptlab.server.store.db import Database
 from perceptlab.server.store.models import Participant
-from perceptlab.server.study.participants import find_participant
-from perceptlab.server.study.registry import Registry, Served
 from sqlalchemy.orm import Session
 
 T = TypeVar("T")

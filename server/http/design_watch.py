@@ -18,8 +18,8 @@ from pathlib import Path
 
 import anyio.to_thread
 from fastapi import FastAPI
+from perceptlab.server.catalog.registry import Registry
 from perceptlab.server.design.adaptive import FOLDER as ADAPTIVE
-from perceptlab.server.study.registry import Registry
 from watchfiles import Change, DefaultFilter, awatch
 
 log = logging.getLogger("perceptlab")

@@ -18,7 +18,7 @@ from perceptlab.server.design.questions import Question
 from perceptlab.server.design.schema import Calibration, Design, NamedScale, Playback, Scale
 from perceptlab.server.http.markdown import render_markdown
 from perceptlab.server.messages import Texts
-from perceptlab.server.study.panels import MTURK_PREVIEW, panel_params
+from perceptlab.server.panels.protocols import MTURK_PREVIEW, panel_params
 from pydantic import BaseModel, Field
 
 

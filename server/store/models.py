@@ -188,7 +188,7 @@ class Decision(Base):
 
 class Preregistration(Base):
     """An experiment's preregistration lock (`perceptlab lock`): the design text, analysis plan
-    and exclusion rules frozen under one SHA-256 (`study/lock.py`). One per experiment."""
+    and exclusion rules frozen under one SHA-256 (`planning/lock.py`). One per experiment."""
 
     __tablename__ = "preregistrations"
 

@@ -1,4 +1,4 @@
-# Reference values for tests/test_analysis_choice.py: exact binomial tests and Clopper-Pearson
+# Reference values for tests/analysis/choice/test_choice_proportions.py: exact binomial tests and Clopper-Pearson
 # intervals (binom.test), Holm and Bonferroni adjustments (p.adjust), and Bradley-Terry scale
 # values as a logistic regression without intercept on the difference design matrix
 # (glm(cbind(wins, losses) ~ 0 + X, family = binomial); Agresti, Categorical Data Analysis,

@@ -1,4 +1,4 @@
-# Reference values for tests/test_analysis_contrasts.py: planned contrasts with emmeans'
+# Reference values for tests/analysis/anova/test_planned_contrasts.py: planned contrasts with emmeans'
 # contrast(), polynomial ("poly") and custom (a named list of weights), on afex fits with both
 # error models, on aov(... + Error(id)) for the pooled error, and on lmer fits (Satterthwaite).
 #

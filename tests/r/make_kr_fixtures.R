@@ -1,4 +1,4 @@
-# Reference values for the Kenward-Roger tests of tests/test_analysis_kenward_roger.py: pbkrtest's
+# Reference values for the Kenward-Roger tests of tests/analysis/mixed/test_kenward_roger.py: pbkrtest's
 # KRmodcomp per type 3 term, summary(fit, ddf = "Kenward-Roger") and emmeans with
 # lmer.df = "kenward-roger", on the lmer fits of make_mixed_fixtures.R.
 #

@@ -1,4 +1,4 @@
-# Reference values for tests/test_analysis_mixed.py: trial-level linear mixed models with
+# Reference values for tests/analysis/mixed/test_mixed_model.py: trial-level linear mixed models with
 # lme4 + lmerTest (Satterthwaite df, type 3 tests) and emmeans (lmer.df = "satterthwaite").
 #
 # Run from the repository root after tests/r/make_fixtures.R (it reads the CSVs that writes):

@@ -1,4 +1,4 @@
-# Reference fits of psychometric functions for tests/test_psychometric.py.
+# Reference fits of psychometric functions for tests/analysis/adaptive/test_psychometric.py.
 #
 # Run from the repository root:   Rscript tests/r/make_psychometric_fixtures.R
 # (Debian packages: r-base-core r-cran-jsonlite)

@@ -25,15 +25,15 @@ from urllib.parse import parse_qs
 import anyio.to_thread
 from fastapi import APIRouter, Depends, Request
 from fastapi.responses import HTMLResponse, JSONResponse, RedirectResponse, Response
+from perceptlab.server.data.export import export_rows, to_csv, to_json
 from perceptlab.server.http.deps import DbDep, RegistryDep, ServedDep
 from perceptlab.server.http.routes.pages import templates
+from perceptlab.server.participation.recruiting import set_recruiting
 from perceptlab.server.refusal import Refusal
-from perceptlab.server.study.dashboard import summaries, summary
-from perceptlab.server.study.decisions import decide
-from perceptlab.server.study.exclusions import screened_data
-from perceptlab.server.study.export import export_rows, to_csv, to_json
-from perceptlab.server.study.recruiting import set_recruiting
-from perceptlab.server.study.roster import roster
+from perceptlab.server.review.dashboard import summaries, summary
+from perceptlab.server.review.decisions import decide
+from perceptlab.server.review.exclusions import screened_data
+from perceptlab.server.review.roster import roster
 
 COOKIE = "perceptlab_admin"
 SESSION_HOURS = 12
@@ -247,7 +247,7 @@ def _screened(session, slug: str, include_pilot: bool):
 @router.get("/report.css", dependencies=[Admin])
 def report_css() -> Response:
     """The report's style sheet: the app's CSP (style-src 'self') blocks inline styles."""
-    from perceptlab.analysis.report import stylesheet_text
+    from perceptlab.analysis.report.html import stylesheet_text
 
     return Response(stylesheet_text(), media_type="text/css")
 
@@ -256,10 +256,10 @@ def report_css() -> Response:
 async def report(served: ServedDep, db: DbDep, include_pilot: bool = False) -> HTMLResponse:
     """The analysis the design declares, on the responses its exclusion rules and the
     experimenter's decisions keep (pilot sessions too with `?include_pilot=true`)."""
-    from perceptlab.analysis.report import to_html
-    from perceptlab.analysis.result import analyze
-    from perceptlab.server.study.analysis_plan import analysis_call, in_design_order
-    from perceptlab.server.study.lock import status as lock_status
+    from perceptlab.analysis.report.html import to_html
+    from perceptlab.analysis.report.result import analyze
+    from perceptlab.server.planning.analysis_plan import analysis_call, in_design_order
+    from perceptlab.server.planning.lock import status as lock_status
 
     plan = served.design.analysis
     if served.design.trial == "choice":  # pairs and procedures: the choice report
@@ -283,7 +283,7 @@ async def report(served: ServedDep, db: DbDep, include_pilot: bool = False) -> H
 
 
 async def _choice_report(design, db: DbDep, include_pilot: bool) -> HTMLResponse:
-    from perceptlab.server.study.choice_analysis import report_html
+    from perceptlab.server.planning.choice_analysis import report_html
 
     screened = await db.run(_screened, design.slug, include_pilot)
     if screened.data.empty:

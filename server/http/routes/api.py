@@ -10,21 +10,20 @@ from collections.abc import Callable
 from typing import Annotated
 
 from fastapi import APIRouter, Header, Request
+from perceptlab.server.catalog.adaptive_clips import AdaptiveClips
+from perceptlab.server.catalog.clips import ClipLibrary
+from perceptlab.server.catalog.registry import Registry, Served
 from perceptlab.server.config import Settings
 from perceptlab.server.design.schema import Design
 from perceptlab.server.http.deps import AsParticipantDep, DbDep, RegistryDep, ServedDep, Token
 from perceptlab.server.http.page_config import PageConfig, page_config
-from perceptlab.server.store.models import Participant
-from perceptlab.server.study.adaptive import Pending, pending, progress
-from perceptlab.server.study.adaptive_clips import AdaptiveClips
-from perceptlab.server.study.clips import ClipLibrary
-from perceptlab.server.study.heartbeat import beat
-from perceptlab.server.study.installation import installation_secret
-from perceptlab.server.study.limits import limit_starts
-from perceptlab.server.study.participants import Arrival, public_state, start_or_resume
-from perceptlab.server.study.registry import Registry, Served
-from perceptlab.server.study.responses import add_event, calibrate, complete, save_response
-from perceptlab.server.study.schemas import (
+from perceptlab.server.participation.adaptive import Pending, pending, progress
+from perceptlab.server.participation.heartbeat import beat
+from perceptlab.server.participation.installation import installation_secret
+from perceptlab.server.participation.limits import limit_starts
+from perceptlab.server.participation.participants import Arrival, public_state, start_or_resume
+from perceptlab.server.participation.responses import add_event, calibrate, complete, save_response
+from perceptlab.server.schemas import (
     CalibrationCreate,
     CompletionPublic,
     EventCreate,
@@ -33,6 +32,7 @@ from perceptlab.server.study.schemas import (
     ResponseCreate,
     ResponsePublic,
 )
+from perceptlab.server.store.models import Participant
 from sqlalchemy.orm import Session
 
 router = APIRouter(prefix="/api")

@@ -11,9 +11,9 @@ from perceptlab.server.http.deps import DbDep, RegistryDep, ServedDep
 from perceptlab.server.http.page_config import page_config
 from perceptlab.server.http.templating import person_page, templates
 from perceptlab.server.messages import Texts
+from perceptlab.server.panels.protocols import full_message, panel_name
+from perceptlab.server.participation.visits import ever_served, visit_state
 from perceptlab.server.refusal import Refusal
-from perceptlab.server.study.panels import full_message, panel_name
-from perceptlab.server.study.visits import ever_served, visit_state
 
 __all__ = ["router", "templates"]
 router = APIRouter()
@@ -63,7 +63,7 @@ async def experiment(
 def clip(
     request: Request, served: ServedDep, name: Annotated[str, PathParam(max_length=80)]
 ) -> Response:
-    """A clip a design names, by its content-addressed name (`study/clips.py`): cached for
+    """A clip a design names, by its content-addressed name (`catalog/clips.py`): cached for
     good, with an ETag (304 on a match); HEAD and range requests work."""
     found = served.clips.find(name)
     if found is None:

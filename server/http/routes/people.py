@@ -7,14 +7,14 @@ from __future__ import annotations
 from typing import Annotated, Literal
 
 from fastapi import APIRouter, Request
+from perceptlab.server.catalog.registry import Served
 from perceptlab.server.config import Settings
 from perceptlab.server.http.deps import AsParticipantDep, DbDep, ServedDep, Token
+from perceptlab.server.participation.answers import answered, save_answers
+from perceptlab.server.participation.limits import limit_starts
+from perceptlab.server.participation.participants import device_refusal
+from perceptlab.server.participation.withdrawal import withdraw
 from perceptlab.server.store.models import RefusedDevice
-from perceptlab.server.study.answers import answered, save_answers
-from perceptlab.server.study.limits import limit_starts
-from perceptlab.server.study.participants import device_refusal
-from perceptlab.server.study.registry import Served
-from perceptlab.server.study.withdrawal import withdraw
 from pydantic import BaseModel, ConfigDict, Field
 from sqlalchemy.orm import Session
 

@@ -1,0 +1,1 @@
+"""Adaptive procedures and psychometric functions: staircases, QUEST+, fits, thresholds."""

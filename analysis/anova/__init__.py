@@ -1,0 +1,1 @@
+"""Repeated-measures and mixed ANOVA, descriptives, post hoc tests and planned contrasts."""

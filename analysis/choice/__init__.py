@@ -1,0 +1,1 @@
+"""Two-alternative choice data: proportions, order bias, Bradley-Terry scale values, report."""

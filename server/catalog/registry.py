@@ -1,0 +1,189 @@
+"""The designs being served: loaded from the experiments folder and recorded as versions.
+
+Each distinct design text becomes a new `ExperimentVersion`; new participants get the newest one
+and a participant stays on the version they started, whose design is kept in the database. Each
+experiment serves the clips its versions name, under content-addressed names (`clips.py`).
+
+`reload()` reads the folder again while serving (the watcher, `server/http/design_watch.py`,
+calls it on every change, and so does the dashboard's *Reload designs*): an edited design
+becomes a new version for new participants, a design whose clips were missing is served once
+they are built (a rebuilt clip is picked up by `ClipLibrary` itself). A design broken by an
+edit, or whose file is removed, keeps being served as it was, and the problem is shown on the
+dashboard: a typo saved in an editor must not stop a running study.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+from dataclasses import dataclass
+from pathlib import Path
+
+from perceptlab.server.catalog.clips import ClipLibrary, design_files
+from perceptlab.server.design.loading import DesignError, LoadedDesign, load_design
+from perceptlab.server.design.schema import Design
+from perceptlab.server.store.models import Experiment, ExperimentVersion
+from pydantic import ValidationError
+from sqlalchemy import func, select
+from sqlalchemy.exc import IntegrityError
+from sqlalchemy.orm import Session, sessionmaker
+
+log = logging.getLogger("perceptlab")
+
+
+@dataclass(frozen=True)
+class Served:
+    loaded: LoadedDesign
+    version_id: int
+    version_number: int  # the page config names it (PageConfig.version, /api/e/{slug}/config)
+    clips: ClipLibrary  # the clips of every stored version of this experiment
+
+    @property
+    def design(self) -> Design:
+        return self.loaded.design
+
+
+class Registry:
+    def __init__(self, sessions: sessionmaker[Session]) -> None:
+        self._sessions = sessions
+        self._served: dict[str, Served] = {}
+        self._designs: dict[int, Design] = {}
+        self._reloading = threading.Lock()
+        self.folder: Path | None = None
+        self.problems: list[str] = []
+
+    def load_folder(self, folder: Path) -> None:
+        """Serve every valid design in `folder`; remember the problems of the others."""
+        self.folder = folder
+        self.reload()
+
+    def reload(self) -> list[str]:
+        """Read the folder again; serve what changed. The slugs given a new version to serve."""
+        if self.folder is None:
+            return []
+        with self._reloading:  # the watcher and the dashboard may ask at once
+            changed, problems = [], []
+            for path in sorted(self.folder.glob("*.yaml")):
+                try:
+                    loaded = load_design(path)
+                except DesignError as error:
+                    problems.append(_summary(path, error))
+                    continue
+                current = self._served.get(loaded.design.slug)
+                if current is None or current.loaded.sha256 != loaded.sha256:
+                    served = self.add(loaded)
+                    changed.append(served.design.slug)
+                    log.info("serving %s version %d", served.design.slug, served.version_number)
+            if problems != self.problems:
+                for problem in problems:
+                    log.error("design not served: %s", problem)
+            self.problems = problems
+            return changed
+
+    def watched(self) -> list[Path]:
+        """The folders whose changes can change what is served: the designs' and their clips'."""
+        folders = {self.folder} if self.folder else set()
+        folders |= {served.loaded.clip_dir for served in self._served.values()}
+        if self.folder is not None:
+            for path in self.folder.glob("*.yaml"):
+                try:  # a design not served yet (its clips missing) names its clip folder too
+                    folders.add(load_design(path, check_files=False).clip_dir)
+                except DesignError:
+                    continue
+        return sorted(folder for folder in folders if folder.is_dir())
+
+    def add(self, loaded: LoadedDesign) -> Served:
+        version_id, number = self._record(loaded)
+        clips = ClipLibrary(loaded.clip_dir)
+        with self._sessions() as session:
+            stored = stored_designs(session, loaded.design.slug)
+        for design in [loaded.design, *stored]:
+            clips.add(design_files(design))
+        served = Served(loaded, version_id, number, clips)
+        self._served[loaded.design.slug] = served
+        self._designs[version_id] = loaded.design
+        return served
+
+    def get(self, slug: str) -> Served | None:
+        return self._served.get(slug)
+
+    def clips(self, slug: str) -> ClipLibrary | None:
+        """The clips an experiment serves (None if it is not served)."""
+        served = self._served.get(slug)
+        return served.clips if served else None
+
+    def slugs(self) -> list[str]:
+        return sorted(self._served)
+
+    def design_of(self, version_id: int, session: Session) -> Design:
+        """The design of any stored version (an old one is read back from the database)."""
+        if version_id not in self._designs:
+            version = session.get(ExperimentVersion, version_id)
+            self._designs[version_id] = Design.model_validate(version.design)
+        return self._designs[version_id]
+
+    def _record(self, loaded: LoadedDesign) -> tuple[int, int]:
+        for _attempt in range(3):  # another worker may record the same version at the same time
+            try:
+                with self._sessions() as session, session.begin():
+                    return _find_or_create_version(session, loaded)
+            except IntegrityError:
+                continue
+        raise RuntimeError(f"could not record a version of {loaded.design.slug}")
+
+
+def stored_designs(session: Session, slug: str) -> list[Design]:
+    """The designs of an experiment's stored versions (its participants may be on any)."""
+    stored = session.scalars(
+        select(ExperimentVersion.design)
+        .join(Experiment, ExperimentVersion.experiment_id == Experiment.id)
+        .where(Experiment.slug == slug)
+    ).all()
+    designs = []
+    for data in stored:
+        try:
+            designs.append(Design.model_validate(data))
+        except ValidationError as error:  # written by an older perceptlab: skip its clips
+            log.warning("a stored version of %s is not readable: %s", slug, error)
+    return designs
+
+
+def _summary(path: Path, error: DesignError) -> str:
+    """One line per design that is not served: its first problem, and how many there are."""
+    first, count = str(error.problems[0]), len(error.problems)
+    text = first if count == 1 else f"{first} (and {count - 1} more problems)"
+    if all("clip file not found" in problem.message for problem in error.problems):
+        text += f"; build its clips with: perceptlab stimuli build {path}"
+    return text
+
+
+def _find_or_create_version(session: Session, loaded: LoadedDesign) -> tuple[int, int]:
+    slug = loaded.design.slug
+    experiment = session.scalar(select(Experiment).where(Experiment.slug == slug))
+    if experiment is None:
+        experiment = Experiment(slug=slug)
+        session.add(experiment)
+        session.flush()
+    version = session.scalar(
+        select(ExperimentVersion).where(
+            ExperimentVersion.experiment_id == experiment.id,
+            ExperimentVersion.sha256 == loaded.sha256,
+        )
+    )
+    if version is None:
+        latest = session.scalar(
+            select(func.max(ExperimentVersion.number)).where(
+                ExperimentVersion.experiment_id == experiment.id
+            )
+        )
+        version = ExperimentVersion(
+            experiment_id=experiment.id,
+            number=(latest or 0) + 1,
+            sha256=loaded.sha256,
+            title=loaded.design.title,
+            text=loaded.text,
+            design=loaded.design.model_dump(mode="json"),
+        )
+        session.add(version)
+        session.flush()
+    return version.id, version.number

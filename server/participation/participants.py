@@ -1,0 +1,290 @@
+"""Starting and resuming a participant's session, and what its page is told."""
+
+from __future__ import annotations
+
+import secrets
+from dataclasses import dataclass, replace
+
+from perceptlab.server.catalog.clips import MISSING, ClipLibrary
+from perceptlab.server.catalog.registry import Served
+from perceptlab.server.design.schedule import PlannedTrial, clip_files, schedule
+from perceptlab.server.design.schema import Design
+from perceptlab.server.participation.adaptive import start_procedures
+from perceptlab.server.participation.assignment import assign_cell, lock_experiment
+from perceptlab.server.participation.identity import (
+    Identity,
+    check_resume,
+    identify,
+    new_secret,
+    secret_hash,
+)
+from perceptlab.server.participation.installation import keyed_hash
+from perceptlab.server.participation.recruiting import check_open
+from perceptlab.server.refusal import Refusal
+from perceptlab.server.schemas import ParticipantCreate, ParticipantPublic, TrialPublic
+from perceptlab.server.store.models import (
+    Experiment,
+    ExperimentVersion,
+    Participant,
+    Response,
+    Trial,
+)
+from sqlalchemy import func, or_, select
+from sqlalchemy.exc import IntegrityError
+from sqlalchemy.orm import Session
+
+
+@dataclass(frozen=True)
+class Arrival:
+    """What a new participant brings: the panel's parameters and where they come from."""
+
+    panel: dict[str, str]
+    user_agent: str
+    address: str
+    salt: str  # the installation's secret: the stored hash cannot be reversed to an address
+    device_class: str | None = None  # "desktop" or "touch", as the page found it
+
+    @property
+    def device(self) -> str:
+        """A keyed hash of the address and browser, for the `same_device` exclusion rule."""
+        return keyed_hash(self.salt, "device", self.address, self.user_agent)
+
+
+def device_refusal(design: Design, device_class: str) -> str:
+    """Why a device is turned away, as stored and said (no one's identity in it)."""
+    return f"this study is taken on {' or '.join(design.devices)} devices, not {device_class}"
+
+
+def find_participant(session: Session, token: str) -> Participant:
+    participant = session.scalar(select(Participant).where(Participant.token == token))
+    if participant is None:
+        raise Refusal("not_found", "token", "no participant has this token")
+    return participant
+
+
+def start_or_resume(
+    session: Session, served: Served, visit: ParticipantCreate, arrival: Arrival
+) -> tuple[Participant, str | None]:
+    """The participant this start request identifies (`identity.py`), created if new, and the
+    resume secret to give the browser (only when the server made it: the page sends its own).
+
+    An identity takes an experiment once (any version): a later start resumes it, but only with
+    the secret of the browser that started it. People who took an experiment listed in
+    `exclude_participants_of` (by identity or by browser) are turned away.
+    """
+    design = served.design
+    if visit.device_class is not None and visit.device_class not in design.devices:
+        raise Refusal("excluded", "device_class", device_refusal(design, visit.device_class))
+    identity = identify(design, visit)
+    arrival = replace(arrival, device_class=visit.device_class)
+    experiment_id = _experiment_id(session, served)
+    existing = _find_by_client(session, [experiment_id], identity.client_id)
+    if existing is not None:
+        if existing.withdrawn_at is not None:
+            raise Refusal("excluded", "client_id", "you withdrew from this study")
+        return check_resume(existing, visit.resume_secret, design), None
+    check_open(session, experiment_id, pilot=identity.pilot)  # paused or closed: no new ones
+    if not identity.pilot:
+        _refuse_participants_of_excluded(session, design, identity)
+    session.commit()  # end the read: the assignment transaction must begin with its lock
+    secret = visit.resume_secret or new_secret()
+    try:
+        participant = _create(session, served, experiment_id, identity, secret, arrival)
+        participant.simulated = visit.simulated
+        session.commit()
+    except IntegrityError:  # the same identity started twice at once: keep the first
+        session.rollback()
+        existing = _find_by_client(session, [experiment_id], identity.client_id)
+        return check_resume(existing, visit.resume_secret, design), None
+    return participant, None if visit.resume_secret else secret
+
+
+def _find_by_client(session: Session, experiment_ids: list[int], client_id: str):
+    return session.scalar(
+        select(Participant)
+        .join(ExperimentVersion)
+        .where(
+            ExperimentVersion.experiment_id.in_(experiment_ids), Participant.client_id == client_id
+        )
+    )
+
+
+def _refuse_participants_of_excluded(session: Session, design: Design, identity: Identity) -> None:
+    if not design.exclude_participants_of:
+        return
+    ids = session.scalars(
+        select(Experiment.id).where(Experiment.slug.in_(design.exclude_participants_of))
+    ).all()
+    if not ids:
+        return
+    browser = identity.browser_id
+    took_part = session.scalar(
+        select(Participant.id)
+        .join(ExperimentVersion)
+        .where(
+            ExperimentVersion.experiment_id.in_(ids),
+            Participant.pilot.is_(False),
+            or_(
+                Participant.client_id == identity.client_id,
+                Participant.browser_id == browser,
+                Participant.client_id == browser,  # a link design's participant is its browser
+            ),
+        )
+        .limit(1)
+    )
+    if took_part is not None:
+        raise Refusal(
+            "excluded", "client_id", "you took part in a related study, so you cannot take this one"
+        )
+
+
+def _experiment_id(session: Session, served: Served) -> int:
+    return session.get(ExperimentVersion, served.version_id).experiment_id
+
+
+def _create(
+    session: Session,
+    served: Served,
+    experiment_id: int,
+    identity: Identity,
+    secret: str,
+    arrival: Arrival,
+) -> Participant:
+    design = served.design
+    lock_experiment(session, experiment_id, start=True)
+    between = assign_cell(session, design, experiment_id, pilot=identity.pilot)
+    seed = secrets.randbelow(2**31)
+    planned = schedule(design, seed, between)
+    participant = Participant(
+        version_id=served.version_id,
+        token=secrets.token_urlsafe(32),
+        client_id=identity.client_id,
+        browser_id=identity.browser_id,
+        same_browser_as=_first_of_browser(session, experiment_id, identity.browser_id),
+        resume_hash=secret_hash(secret),
+        pilot=identity.pilot,
+        seed=seed,
+        between=between,
+        user_agent=arrival.user_agent[:512],
+        panel=arrival.panel,
+        device=arrival.device,
+        completion_code=_completion_code(design, identity),
+        device_class=arrival.device_class,
+        min_seconds=_playing_time(served, planned),
+    )
+    session.add(participant)
+    session.flush()
+    session.add_all(
+        Trial(
+            participant_id=participant.id,
+            index=trial.index,
+            block=trial.block,
+            stimulus=trial.stimulus,
+            levels=trial.levels,
+            practice=trial.practice,
+            catch=trial.catch,
+            alternatives=None if trial.alternatives is None else list(trial.alternatives),
+            order=trial.order,
+        )
+        for trial in planned
+    )
+    session.flush()
+    start_procedures(session, participant, design, len(planned))
+    return participant
+
+
+def _completion_code(design: Design, identity: Identity) -> str:
+    """48 random bits, unless the design fixes one code for all (a Prolific study's redirect
+    must carry the code set up on Prolific); a pilot never gets the fixed code."""
+    if design.completion_code and not identity.pilot:
+        return design.completion_code
+    return secrets.token_hex(6).upper()
+
+
+def _first_of_browser(session: Session, experiment_id: int, browser_id: str) -> int | None:
+    """The experiment's first participant who started in this browser (under another id)."""
+    return session.scalar(
+        select(func.min(Participant.id))
+        .join(ExperimentVersion)
+        .where(
+            ExperimentVersion.experiment_id == experiment_id, Participant.browser_id == browser_id
+        )
+    )
+
+
+def _playing_time(served: Served, planned: list[PlannedTrial]) -> float:
+    """Seconds the clips of these trials take to play once each (both clips of a choice trial;
+    a clip of unknown length counts 0): no session that plays them through completes sooner."""
+    files = {stimulus.id: stimulus.file for stimulus in served.design.every_stimulus}
+    return sum(
+        served.clips.seconds(file) or 0.0 for trial in planned for file in clip_files(trial, files)
+    )
+
+
+def answered_indices(session: Session, participant: Participant) -> list[int]:
+    return list(
+        session.scalars(
+            select(Trial.index)
+            .join(Response, Response.trial_id == Trial.id)
+            .where(Trial.participant_id == participant.id)
+            .order_by(Trial.index)
+        )
+    )
+
+
+def trial_count(session: Session, participant: Participant) -> int:
+    return session.scalar(select(func.count()).where(Trial.participant_id == participant.id))
+
+
+def public_state(
+    session: Session,
+    participant: Participant,
+    design: Design,
+    clips: ClipLibrary | None,
+    clip_base: str | None = None,
+    resume_secret: str | None = None,
+) -> ParticipantPublic:
+    """What the participant's page needs to run or resume the session.
+
+    Clips come from the app (`/e/{slug}/clips/NAME`) unless `clip_base` names another place
+    (`BASE/{slug}/NAME`, as `perceptlab clips publish` writes them); NAME is the clip's content
+    hash (`clips.py`), never its file name. `clips` is None when the experiment is no longer
+    served (its clips are then not either). A choice trial (fixed pair or adaptive) gives both
+    clips in the order shown (`clip_urls`); an adaptive clip not rendered yet is named
+    MISSING (the route waits for it before it answers).
+    """
+    base = f"{clip_base.rstrip('/')}/{design.slug}" if clip_base else f"/e/{design.slug}/clips"
+    files = {stimulus.id: stimulus.file for stimulus in design.every_stimulus}
+    trials = session.scalars(
+        select(Trial).where(Trial.participant_id == participant.id).order_by(Trial.index)
+    ).all()
+    shown = {trial.index: clip_files(trial, files) for trial in trials}
+    used = {file for played in shown.values() for file in played}
+    names = {file: clips.name(file) if clips else MISSING for file in used}
+    answered = answered_indices(session, participant)
+    done = set(answered)
+    return ParticipantPublic(
+        token=participant.token,
+        experiment=design.slug,
+        version=participant.version.number,
+        trials=[
+            TrialPublic(
+                index=trial.index,
+                block=trial.block,
+                practice=trial.practice,
+                clip_url=f"{base}/{names[shown[trial.index][0]]}",
+                clip_urls=(
+                    None
+                    if trial.alternatives is None
+                    else [f"{base}/{names[file]}" for file in shown[trial.index]]
+                ),
+            )
+            for trial in trials
+        ],
+        answered=answered,
+        next_index=next((t.index for t in trials if t.index not in done), None),
+        completed=participant.completed_at is not None,
+        completion_code=participant.completion_code if participant.completed_at else None,
+        calibration=participant.calibration,
+        resume_secret=resume_secret,
+    )

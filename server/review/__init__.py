@@ -1,0 +1,2 @@
+"""The experimenter's review: dashboard, the live roster, decisions on participants and the
+design's exclusion rules."""

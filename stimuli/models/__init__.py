@@ -1,0 +1,1 @@
+"""The thesis's blink and smile dynamics: curves, recordings, fitted models, figures."""

@@ -1,0 +1,1 @@
+"""From a design's ``make`` to clip files: build, clip files, video encoding, workers."""

@@ -1,0 +1,1 @@
+"""The schematic (2-D) characters: the blink eye region and the smile heads."""

@@ -1,0 +1,156 @@
+"""Load with faults: simulated participants on a 48-trial design while the server is SIGKILLed
+twice and restarted, on SQLite and PostgreSQL. Checked in the database against what the bots
+were acknowledged: nothing lost, nothing stored twice, every participant completed.
+
+The full size (1,000 participants) is `bench/load.py`; this is the bounded version for the suite.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import httpx
+from conftest import ROOT, LiveServer
+from perceptlab.server.planning.bots import simulate
+from perceptlab.server.store.db import make_engine
+from perceptlab.server.store.models import Participant, Response, Trial
+from sqlalchemy import select, text
+from sqlalchemy.engine import Engine
+
+PARTICIPANTS, CONCURRENCY, TRIALS = 30, 15, 48
+SLUG = "load-48"
+
+
+class LoggedServer(LiveServer):
+    """`perceptlab serve` with its output kept in a file, so the test can read its errors."""
+
+    def __init__(self, database_url: str, experiments: Path, log: Path) -> None:
+        super().__init__(database_url, experiments)
+        self.log = log
+
+    @property
+    def env(self) -> dict[str, str]:
+        # Every bot starts from 127.0.0.1: the per-address limit on session starts would
+        # throttle the run, not protect it.
+        return {**super().env, "PERCEPTLAB_RATE_LIMIT_EXEMPT": '["127.0.0.1"]'}
+
+    def start(self) -> None:
+        command = [sys.executable, "-m", "perceptlab", "serve", "--port", str(self.port)]
+        command += ["--experiments", str(self.experiments)]
+        with self.log.open("ab") as out:
+            self.process = subprocess.Popen(
+                command, env=self.env, cwd=ROOT, stdout=out, stderr=subprocess.STDOUT
+            )
+        deadline = time.monotonic() + 30
+        while time.monotonic() < deadline:
+            try:
+                if httpx.get(self.url + "/", timeout=1).status_code == 200:
+                    return
+            except httpx.HTTPError:
+                if self.process.poll() is not None:
+                    break  # it exited: say why below
+                time.sleep(0.1)
+        raise RuntimeError(
+            "the server did not start within 30 s:\n" + self.log.read_text(errors="replace")[-3000:]
+        )
+
+    def kill(self) -> None:
+        self.process.kill()  # SIGKILL: no shutdown, no flush, connections cut mid-request
+        self.process.wait(timeout=10)
+
+
+def stored_count(engine: Engine) -> int:
+    with engine.connect() as connection:
+        return connection.scalar(text("select count(*) from responses")) or 0
+
+
+def wait_for_rows(engine: Engine, rows: int, done: threading.Event, limit_s: float = 60) -> None:
+    deadline = time.monotonic() + limit_s
+    while stored_count(engine) < rows and not done.is_set():
+        assert time.monotonic() < deadline, f"fewer than {rows} responses stored in {limit_s} s"
+        time.sleep(0.05)
+
+
+def run_bots(url: str, result: dict, done: threading.Event) -> None:
+    try:
+        result.update(
+            asyncio.run(
+                simulate(
+                    url, SLUG, PARTICIPANTS, CONCURRENCY, deadline_s=80, seed=6, keep_records=True
+                )
+            )
+        )
+    finally:
+        done.set()
+
+
+def check_database(engine: Engine, records: list[dict]) -> tuple[int, int]:
+    """(lost, duplicated): acknowledged responses missing or different, trials with 2+ rows."""
+    rows: dict[tuple[str, int], list[tuple[float, str]]] = {}
+    query = (
+        select(Participant.token, Trial.index, Response.value, Response.idempotency_key)
+        .join(Trial, Trial.id == Response.trial_id)
+        .join(Participant, Participant.id == Trial.participant_id)
+    )
+    with engine.connect() as connection:
+        for token, index, value, key in connection.execute(query):
+            rows.setdefault((token, index), []).append((value, key))
+    lost = sum(
+        1
+        for record in records
+        if rows.get((record["token"], record["trial_index"]))
+        != [(record["value"], record["idempotency_key"])]
+    )
+    duplicated = sum(len(stored) - 1 for stored in rows.values())
+    return lost, duplicated
+
+
+def test_bots_survive_two_sigkills_with_nothing_lost_or_duplicated(
+    database_url, experiments_dir, tmp_path
+):
+    server = LoggedServer(database_url, experiments_dir, tmp_path / "server.log")
+    server.start()
+    engine = make_engine(database_url)
+    result: dict = {}
+    done = threading.Event()
+    bots = threading.Thread(target=run_bots, args=(server.url, result, done))
+    started = time.monotonic()
+    bots.start()
+    try:
+        for fraction in (0.25, 0.6):  # kill once early and once past the middle
+            wait_for_rows(engine, int(fraction * PARTICIPANTS * TRIALS), done)
+            assert not done.is_set(), "the run ended before the server could be killed"
+            server.kill()
+            time.sleep(0.5)  # let the bots meet a closed port for a while
+            server.start()
+        bots.join(timeout=90)
+        assert not bots.is_alive(), "the bots did not finish within 90 s"
+    finally:
+        server.stop()
+    elapsed = time.monotonic() - started
+    log = server.log.read_text(errors="replace")
+
+    assert result["errors"] == []
+    assert result["completed"] == PARTICIPANTS
+    assert result["responses_acknowledged"] == PARTICIPANTS * TRIALS == len(result["records"])
+    assert result["retries"] > 0, "the kills should have made the bots retry"
+    lost, duplicated = check_database(engine, result["records"])
+    assert (lost, duplicated) == (0, 0)
+    assert stored_count(engine) == PARTICIPANTS * TRIALS
+    with engine.connect() as connection:
+        completed = connection.scalar(
+            text("select count(*) from participants where completed_at is not null")
+        )
+    assert completed == PARTICIPANTS
+    assert "database is locked" not in log
+    assert "Traceback" not in log, log[-3000:]
+    engine.dispose()
+    print(
+        f"{database_url.split(':')[0]}: {result['responses_per_s']} responses/s, "
+        f"latency {result['latency_ms']}, {result['retries']} retries, {elapsed:.1f} s"
+    )
