@@ -2,7 +2,7 @@
 
 It exists so a design can be previewed before its real clips are decided: every clip is ~1.2 s
 (36 frames at 30 fps) with one 9-frame blink (closed at its 4th frame; nine frames is the most
-common blink at 30 fps, DESIGN.md "The thesis's models"), and its colours come from a hash of the
+common blink at 30 fps, range 7-13: Trutoiu 2014, Ch2), and its colours come from a hash of the
 clip file's stem (``s1.mp4`` → ``"s1"``, given by :func:`~.clip_file.render_clip`), so clips are
 told apart at a glance and the bytes follow from the clip's path, not from the stimulus id.
 

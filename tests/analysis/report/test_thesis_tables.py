@@ -1,5 +1,6 @@
-"""The thesis's design shapes (shared DESIGN.md table) on simulated ratings: the df of the
-separate-error ANOVA and the multivariate tests, which follow from each shape's size.
+"""The thesis's design shapes (Trutoiu 2014, Ch2-Ch4: factors, levels and N) on simulated
+ratings: the df of the separate-error ANOVA and the multivariate tests, which follow from
+each shape's size.
 
 Only Ch2's (e.g. F(4, 39) for 43 participants) are df the thesis reports. For Ch3 Exp1 and
 Ch4 Exp1 it reports the pooled error's (tests/analysis/anova/test_pooled.py), for Ch3 Exp2 and

@@ -162,7 +162,8 @@ def test_smile_model_characters_gives_each_participant_one_characters_24_clips()
 
 
 def test_the_thesis_target_sample_sizes():
-    # DESIGN.md's table of the thesis's experiments, column N.
+    # The participants of each experiment in Trutoiu (2014): Ch2 Exp1-3, Ch3 §3.2.3 and Exp1-2,
+    # Ch4 Exp1-2 (the designs' `target_participants`).
     expected = {
         "blink-closure": 32,
         "blink-profiles": 43,
