@@ -18,7 +18,7 @@ from perceptlab.server.design.questions import Question
 from perceptlab.server.design.schema import Calibration, Design, NamedScale, Playback, Scale
 from perceptlab.server.http.markdown import render_markdown
 from perceptlab.server.messages import Texts
-from perceptlab.server.panels.protocols import MTURK_PREVIEW, panel_params
+from perceptlab.server.panels.protocols import MTURK_PREVIEW, no_consent_url, panel_params
 from pydantic import BaseModel, Field
 
 
@@ -67,6 +67,9 @@ class PageConfig(BaseModel):
     # its language (the scripts' catalog).
     withdrawal: Literal["delete", "keep"]
     no_consent_code: str | None
+    no_consent_url: str | None = Field(
+        description="where someone who declines goes (the panel's URL with the no-consent code)"
+    )
     devices: list[DeviceClass]
     questions: list[Question]
     language: str
@@ -104,6 +107,7 @@ def page_config(design: Design, version: int) -> PageConfig:
         ),
         withdrawal=design.withdrawal,
         no_consent_code=design.no_consent_code,
+        no_consent_url=no_consent_url(design),
         devices=design.devices,
         questions=design.questions,
         language=design.language,

@@ -63,6 +63,14 @@ def full_message(design: Design, *, late: bool = False) -> str:
     return f"{text}: {way} so that the place goes to someone else" if way else f"{text}: thank you"
 
 
+def no_consent_url(design: Design) -> str | None:
+    """Where someone who declines consent goes: Prolific's completion URL with the design's
+    no-consent code, so their submission is marked as such (None: the page says what to do)."""
+    if design.recruitment != "prolific" or not design.no_consent_code:
+        return None
+    return PROLIFIC_COMPLETE.format(code=quote(design.no_consent_code))
+
+
 def completion(
     design: Design, code: str, panel: dict[str, str], participant: str, *, pilot: bool = False
 ) -> dict:

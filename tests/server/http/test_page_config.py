@@ -53,6 +53,15 @@ def test_an_mturk_design_names_its_preview_value(client):
     assert config["id_param"] == "workerId"
 
 
+def test_a_prolific_design_gives_the_page_its_no_consent_url(client):
+    # The page sends someone who declines to this URL; it is made on the server only
+    # (server/panels/protocols.py), never rebuilt by the page.
+    config = client.get("/api/e/people-panel/config").json()
+    assert config["no_consent_code"] == "NOCONSENT"
+    assert config["no_consent_url"] == "https://app.prolific.com/submissions/complete?cc=NOCONSENT"
+    assert client.get("/api/e/demo/config").json()["no_consent_url"] is None
+
+
 @pytest.fixture
 def edited(database_url, experiments_dir, tmp_path):
     """An app serving a 5-point design, and a function that edits it to 7 points and reloads
