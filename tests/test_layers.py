@@ -1,4 +1,4 @@
-"""What each part of perceptlab may import (the README's layout section says the same).
+"""What each part of perceptlab may import (docs/explanation/architecture.md says the same).
 
 Read from the source with `ast`, so a forbidden import fails here before it ships.
 """
