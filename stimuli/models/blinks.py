@@ -80,7 +80,8 @@ from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
-from perceptlab.stimuli.models.profiles import PCAProfileModel, ease_profile, linear_profile, retime
+from perceptlab.stimuli.models.pca_profile import PCAProfileModel
+from perceptlab.stimuli.models.profiles import ease_profile, linear_profile, retime
 from scipy.signal import filtfilt
 
 PROFILES = ("model", "real", "SL", "AL", "SL-ease", "AL-ease")

@@ -18,7 +18,8 @@ matplotlib.use("Agg")  # files only; never open a window (servers, CI)
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from perceptlab.stimuli.models.blinks import DURATIONS, blink_curve  # noqa: E402
-from perceptlab.stimuli.models.profiles import PCAProfileModel, ease_profile  # noqa: E402
+from perceptlab.stimuli.models.pca_profile import PCAProfileModel  # noqa: E402
+from perceptlab.stimuli.models.profiles import ease_profile  # noqa: E402
 from perceptlab.stimuli.models.recordings import blink_data, smile_data  # noqa: E402
 from perceptlab.stimuli.models.smiles import blend_weight, fit_smile_model, smile_weight  # noqa: E402
 from perceptlab.stimuli.pipeline.clip import read_curve_csv  # noqa: E402

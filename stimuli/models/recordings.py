@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 from perceptlab.stimuli.models.blinks import closure, find_blinks
-from perceptlab.stimuli.models.profiles import PCAProfileModel
+from perceptlab.stimuli.models.pca_profile import PCAProfileModel
 from perceptlab.stimuli.models.synthetic import EYELID_FILE, SMILE_FILE
 
 EYELID_COLUMNS = ("recording", "fps", "frame", "distance")

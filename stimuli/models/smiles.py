@@ -50,7 +50,8 @@ from __future__ import annotations
 from typing import Literal
 
 import numpy as np
-from perceptlab.stimuli.models.profiles import PCAProfileModel, ease_profile
+from perceptlab.stimuli.models.pca_profile import PCAProfileModel
+from perceptlab.stimuli.models.profiles import ease_profile
 
 CONDITIONS = ("SN-TN", "SL-TN", "SN-TL", "SL-TL")
 

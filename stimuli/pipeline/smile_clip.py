@@ -40,8 +40,8 @@ from functools import lru_cache
 import numpy as np
 from perceptlab.stimuli.mesh.views import RENDERERS, mesh_face
 from perceptlab.stimuli.models.blinks import blink_curve
+from perceptlab.stimuli.models.pca_profile import PCAProfileModel
 from perceptlab.stimuli.models.placement import place_blinks
-from perceptlab.stimuli.models.profiles import PCAProfileModel
 from perceptlab.stimuli.models.recordings import SmileRecording, blink_data, smile_data
 from perceptlab.stimuli.models.smiles import (
     blend_weight,

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import ROOT
+from helpers.paths import ROOT
 from perceptlab.stimuli.pipeline.build import ClipSpec, build_clips
 from perceptlab.stimuli.pipeline.clip import read_curve_csv
 

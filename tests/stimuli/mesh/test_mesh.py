@@ -11,7 +11,7 @@ from pathlib import Path
 import imageio_ffmpeg
 import numpy as np
 import pytest
-from conftest import ROOT
+from helpers.paths import ROOT
 from perceptlab.stimuli.mesh.characters import CHARACTERS_3D, character3d
 from perceptlab.stimuli.mesh.geometry import head_mesh
 from perceptlab.stimuli.mesh.parts import lid_margins

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from perceptlab.stimuli.models.pca_profile import PCAProfileModel
 from perceptlab.stimuli.models.profiles import (
-    PCAProfileModel,
     bezier_phase,
     ease_profile,
     linear_profile,

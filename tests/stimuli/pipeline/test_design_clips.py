@@ -7,7 +7,7 @@ import shutil
 
 import numpy as np
 import pytest
-from conftest import ROOT
+from helpers.paths import ROOT
 from perceptlab.server.design.loading import load_design
 from perceptlab.server.design.schedule import between_cells, schedule
 from perceptlab.stimuli.pipeline.build import ClipSpec, build_clips

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import ROOT
+from helpers.paths import ROOT
 from perceptlab.stimuli.pipeline import render
 from perceptlab.stimuli.pipeline.build import ClipSpec, build_clips
 from perceptlab.stimuli.pipeline.clip import Clip, read_curve_csv, standard_curve
