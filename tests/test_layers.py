@@ -9,7 +9,7 @@ import ast
 from pathlib import Path
 
 import pytest
-from conftest import ROOT
+from helpers.paths import ROOT
 
 FOLDERS = {
     "perceptlab": ROOT / "perceptlab",
@@ -112,3 +112,23 @@ def test_imports_respect_the_layers(name: str, path: Path) -> None:
 def test_every_part_is_checked() -> None:
     assert len(MODULES) > 50
     assert {_part(name) for name, _ in MODULES} >= set(ALLOWED) - {"perceptlab.migrations"}
+
+
+def test_the_tests_share_helpers_and_never_import_each_other() -> None:
+    """What test modules share lives in tests/helpers (imported as `helpers`); a test module
+    importing another, or conftest.py, would load it twice or depend on collection order."""
+    wrong = {}
+    for path in sorted((ROOT / "tests").rglob("*.py")):
+        tree = ast.parse(path.read_text(), str(path))
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Import):
+                modules = [alias.name for alias in node.names]
+            elif isinstance(node, ast.ImportFrom) and not node.level:
+                modules = [node.module]
+            else:
+                continue
+            for module in modules:
+                first = module.split(".")[0]
+                if first in {"tests", "conftest"} or first.startswith("test_"):
+                    wrong.setdefault(str(path.relative_to(ROOT)), []).append(module)
+    assert wrong == {}

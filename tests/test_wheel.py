@@ -22,7 +22,8 @@ from pathlib import Path
 
 import httpx
 import pytest
-from conftest import ROOT, free_port
+from helpers.paths import ROOT
+from helpers.servers import free_port
 
 
 def _run(*command: str | Path, cwd: Path, env: dict[str, str] | None = None) -> str:

@@ -10,23 +10,8 @@ import csv
 import io
 import random
 
+from helpers.browser import play_and_wait, rate_likert, wait_screen
 from perceptlab.server.schemas import ResponseCreate
-
-
-def wait_screen(page, screen: str) -> None:
-    page.wait_for_selector(f"body[data-screen='{screen}']")
-
-
-def play_and_wait(page, index: int) -> None:
-    """Space plays the clip once it is loaded; rating opens when it has ended."""
-    page.wait_for_selector(f"body[data-trial='{index}'][data-phase='ready']")
-    page.keyboard.press("Space")
-    page.wait_for_selector(f"body[data-trial='{index}'][data-phase='rating']")
-
-
-def rate_likert(page, index: int, value: int) -> None:
-    play_and_wait(page, index)
-    page.keyboard.press(str(value))
 
 
 def test_a_whole_demo_session_by_keyboard_with_a_reload_exports_what_was_pressed(page, live_server):

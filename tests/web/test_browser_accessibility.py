@@ -8,34 +8,16 @@ from __future__ import annotations
 import re
 
 import pytest
-from conftest import ROOT
-from test_browser import play_and_wait, rate_likert, wait_screen
-from test_browser_pages import finish_on_panel
-
-AXE = ROOT / "node_modules" / "axe-core" / "axe.min.js"
-TAGS = ["wcag2a", "wcag2aa", "wcag21a", "wcag21aa"]
-
-
-def inject(page) -> None:
-    """axe-core's own file, run in the page (through the debugging protocol, so the page's
-    Content-Security-Policy, which allows no inline script, stays as it is)."""
-    page.evaluate(AXE.read_text(encoding="utf-8"))
-
-
-def check_screen(page, label: str) -> None:
-    """Every WCAG 2.1 A/AA violation on the page as it is now, named by the screen."""
-    if not AXE.exists():
-        pytest.skip(f"axe-core is not installed at {AXE} (make node-deps runs npm ci)")
-    if not page.evaluate("typeof window.axe !== 'undefined'"):
-        inject(page)
-    result = page.evaluate(
-        "(tags) => axe.run(document, {runOnly: {type: 'tag', values: tags}})", TAGS
-    )
-    found = [
-        f"{item['id']}: {item['help']} ({[node['target'] for node in item['nodes']]})"
-        for item in result["violations"]
-    ]
-    assert found == [], f"{label}: {found}"
+from helpers.browser import (
+    AXE,
+    TAGS,
+    check_screen,
+    inject_axe,
+    play_and_wait,
+    rate_likert,
+    wait_screen,
+)
+from helpers.taking_part import finish_on_panel
 
 
 @pytest.fixture
@@ -143,7 +125,7 @@ def test_the_page_for_a_device_left_out_has_no_violations(browser, live_server):
     try:
         page.goto(f"{live_server.url}/e/people-panel?PROLIFIC_PID=a11y&STUDY_ID=s")
         wait_screen(page, "device")
-        inject(page)
+        inject_axe(page)
         result = page.evaluate(
             "(tags) => axe.run(document, {runOnly: {type: 'tag', values: tags}})", TAGS
         )

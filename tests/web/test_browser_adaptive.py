@@ -28,15 +28,16 @@ from pathlib import Path
 
 import httpx
 import pytest
-from conftest import POSTGRES_URL, TESTS, LiveServer, _fresh_postgres, _postgres_reason
+from helpers.browser import session_state, wait_screen
+from helpers.paths import TESTS
+from helpers.postgres import POSTGRES_URL, fresh_postgres, postgres_reason
+from helpers.servers import LiveServer
 from perceptlab.server.design.adaptive import grid_clips
 from perceptlab.server.design.loading import load_design
 from perceptlab.server.store.migrate import upgrade
 from perceptlab.server.store.models import Participant, Response
 from sqlalchemy import create_engine, func, select
 from sqlalchemy.orm import Session
-from test_browser import wait_screen
-from test_browser_choice import session_state
 
 DESIGN = TESTS / "adaptive" / "blink-2afc-test.yaml"
 SLUG = "blink-2afc-test"
@@ -77,11 +78,11 @@ def adaptive_server(sqlite_url, tmp_path):
 def busy_server(tmp_path):
     """The server as a study with many participants at once runs it: on PostgreSQL (SQLite
     when no PostgreSQL is reachable, said on the output)."""
-    if _postgres_reason() is None:
-        url, drop = _fresh_postgres(POSTGRES_URL)
+    if postgres_reason() is None:
+        url, drop = fresh_postgres(POSTGRES_URL)
         upgrade(url)
     else:
-        print(f"\non SQLite: {_postgres_reason()}")
+        print(f"\non SQLite: {postgres_reason()}")
         url, drop = f"sqlite:///{tmp_path / 'busy.db'}", lambda: None
         upgrade(url)
     server = serve(url, tmp_path)

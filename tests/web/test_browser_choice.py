@@ -10,10 +10,8 @@ import hashlib
 import io
 
 import httpx
+from helpers.browser import PHONE, check_screen, context_page, session_state, wait_screen
 from perceptlab.server.schemas import ResponseCreate
-from test_browser import wait_screen
-from test_browser_accessibility import check_screen
-from test_browser_devices import PHONE, context_page
 
 # Keeps every text the prompt (a polite live region) says, in order.
 PROMPTS = """
@@ -24,17 +22,6 @@ new MutationObserver(() => {
   if (text && window.__prompts.at(-1) !== text) window.__prompts.push(text);
 }).observe(prompt, {childList: true, characterData: true, subtree: true});
 """
-
-
-def session_state(page, server, slug: str) -> dict:
-    """The session as the server has it (its token is in the page's storage)."""
-    token = page.evaluate(
-        """(slug) => Object.keys(localStorage)
-            .filter((key) => key.startsWith(`perceptlab.${slug}.token.`))
-            .map((key) => localStorage.getItem(key))[0]""",
-        slug,
-    )
-    return httpx.get(f"{server.url}/api/participants/{token}").json()
 
 
 def stimulus_of_url(server, experiments, slug: str) -> dict[str, str]:

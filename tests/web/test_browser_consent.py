@@ -9,6 +9,7 @@ import json
 import uuid
 
 import httpx
+from helpers.browser import rate_likert, wait_screen
 from perceptlab.server.review.decisions import decide
 from perceptlab.server.store.models import (
     Answer,
@@ -21,7 +22,6 @@ from perceptlab.server.store.models import (
 )
 from sqlalchemy import create_engine, func, select
 from sqlalchemy.orm import Session
-from test_browser import rate_likert, wait_screen
 
 
 def counts(url: str) -> dict[str, int]:

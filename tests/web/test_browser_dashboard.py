@@ -8,7 +8,7 @@ import uuid
 
 import httpx
 import pytest
-from conftest import LiveServer
+from helpers.servers import LiveServer
 from perceptlab.server.participation.installation import development_admin_token
 from perceptlab.server.store.db import make_engine, make_sessionmaker
 

@@ -9,22 +9,14 @@ Screenshots go to $PERCEPTLAB_SCREENSHOTS (default: the test's tmp folder)."""
 from __future__ import annotations
 
 import io
-import os
-from pathlib import Path
 
 import httpx
+from helpers.browser import PHONE, context_page, play_and_wait, shots, wait_screen
 from perceptlab.server.store.models import Participant, RefusedDevice, Response
 from PIL import Image
 from sqlalchemy import create_engine, select
 from sqlalchemy.orm import Session
-from test_browser import play_and_wait, wait_screen
 
-PHONE = {
-    "viewport": {"width": 390, "height": 844},
-    "device_scale_factor": 3,
-    "is_mobile": True,
-    "has_touch": True,
-}
 # A 1280 x 800 desktop window at 200 % zoom lays the page out in 640 x 400 CSS pixels.
 ZOOM_200 = {"viewport": {"width": 640, "height": 400}, "device_scale_factor": 2}
 # Records, for every play(), whether it ran inside a user gesture (transient activation).
@@ -36,21 +28,6 @@ HTMLMediaElement.prototype.play = function () {
   return play.call(this);
 };
 """
-
-
-def shots(tmp_path: Path) -> Path:
-    folder = Path(os.environ.get("PERCEPTLAB_SCREENSHOTS", tmp_path))
-    folder.mkdir(parents=True, exist_ok=True)
-    return folder
-
-
-def context_page(browser, **options):
-    context = browser.new_context(**options)
-    page = context.new_page()
-    page.set_default_timeout(20_000)
-    errors: list[str] = []
-    page.on("pageerror", lambda error: errors.append(str(error)))
-    return context, page, errors
 
 
 def scale_boxes(page) -> list[dict]:

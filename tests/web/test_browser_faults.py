@@ -11,7 +11,7 @@ import random
 import time
 
 import pytest
-from test_browser import rate_likert, wait_screen
+from helpers.browser import rate_likert, wait_screen
 
 TRIALS = 20  # the demo: 2 practice trials and 18 rated ones, 7-point Likert
 OFFLINE_S = 60

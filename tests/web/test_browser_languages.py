@@ -10,9 +10,8 @@ import json
 from importlib.resources import files
 
 import yaml
-from conftest import LiveServer
-from test_browser import play_and_wait, wait_screen
-from test_browser_devices import shots
+from helpers.browser import play_and_wait, shots, wait_screen
+from helpers.servers import LiveServer
 
 ENGLISH = json.loads((files("perceptlab.web") / "messages" / "en.json").read_text("utf-8"))
 

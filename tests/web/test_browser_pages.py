@@ -5,15 +5,15 @@ happened and what to do; a program asking the same URL gets the JSON error."""
 from __future__ import annotations
 
 import uuid
-from datetime import timedelta
 
 import httpx
 import pytest
-from conftest import LiveServer
-from perceptlab.server.store.models import Experiment, Participant
-from sqlalchemy import create_engine, select, text, update
+from helpers.browser import rate_likert, wait_screen
+from helpers.servers import LiveServer
+from helpers.taking_part import finish_on_panel
+from perceptlab.server.store.models import Experiment
+from sqlalchemy import create_engine, text
 from sqlalchemy.orm import Session
-from test_browser import rate_likert, wait_screen
 
 EXEMPT = {"PERCEPTLAB_RATE_LIMIT_EXEMPT": '["127.0.0.1"]'}
 
@@ -69,27 +69,6 @@ def test_a_full_panel_study_says_so_before_the_consent_and_lets_running_sessions
         wait_screen(page, "instructions")  # this design asks for no consent
     finally:
         server.stop()
-
-
-def finish_on_panel(live_server, pid: str) -> None:
-    """A prolific-test session for `pid`, answered and completed through the API."""
-    base = f"{live_server.url}/api"
-    state = httpx.post(
-        f"{base}/e/prolific-test/participants",
-        json={"client_id": uuid.uuid4().hex, "panel": {"PROLIFIC_PID": pid}},
-    ).json()
-    for trial in state["trials"]:
-        body = {"trial_index": trial["index"], "value": 3, "rt_ms": 500, "plays": 1}
-        body["idempotency_key"] = uuid.uuid4().hex
-        assert httpx.post(f"{base}/participants/{state['token']}/responses", json=body).is_success
-    engine = create_engine(live_server.database_url)
-    with Session(engine) as session, session.begin():  # the clips' playing time has passed
-        mine = Participant.token == state["token"]
-        started = session.scalar(select(Participant.started_at).where(mine))
-        moved = update(Participant).where(mine).values(started_at=started - timedelta(minutes=5))
-        session.execute(moved)
-    engine.dispose()
-    assert httpx.post(f"{base}/participants/{state['token']}/complete").is_success
 
 
 def test_a_finished_panel_participant_who_comes_back_gets_the_finished_page(page, live_server):

@@ -10,11 +10,10 @@ import json
 import uuid
 
 import httpx
+from helpers.browser import check_screen, rate_likert, wait_screen
 from perceptlab.server.store.models import Answer
 from sqlalchemy import create_engine, func, select
 from sqlalchemy.orm import Session
-from test_browser import rate_likert, wait_screen
-from test_browser_accessibility import check_screen
 
 
 def stored_answers(url: str) -> int:

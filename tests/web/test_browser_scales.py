@@ -8,8 +8,7 @@ import csv
 import io
 import json
 
-from test_browser import play_and_wait, wait_screen
-from test_browser_accessibility import check_screen
+from helpers.browser import check_screen, play_and_wait, wait_screen
 
 FOCUSED_SCALE = "document.activeElement.closest('.scale-group')?.dataset.scale ?? null"
 

@@ -12,12 +12,11 @@ import uuid
 
 import httpx
 import pytest
+from helpers.browser import play_and_wait, rate_likert, wait_screen
+from helpers.servers import LiveServer
 from perceptlab.server.store.db import make_engine, make_sessionmaker
 from perceptlab.server.store.models import Event
 from sqlalchemy import select
-from test_browser import play_and_wait, rate_likert, wait_screen
-
-from tests.conftest import LiveServer
 
 FIVE_POINTS = """\
 slug: versions-test

@@ -4,10 +4,10 @@ clips are shown at the design's physical width."""
 from __future__ import annotations
 
 import pytest
+from helpers.browser import rate_likert, wait_screen
 from perceptlab.server.store.db import make_engine, make_sessionmaker
 from perceptlab.server.store.models import Participant
 from sqlalchemy import select
-from test_browser import rate_likert, wait_screen
 
 
 def test_card_matching_by_keyboard_sets_the_physical_clip_width(page, live_server):

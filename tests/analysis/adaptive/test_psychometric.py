@@ -4,7 +4,7 @@ import json
 
 import numpy as np
 import pytest
-from conftest import TESTS
+from helpers.paths import TESTS
 from perceptlab.analysis.adaptive.psychometric import (
     fit_counts_batch,
     fit_psychometric,

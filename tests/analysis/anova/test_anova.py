@@ -7,7 +7,7 @@ import numpy as np
 import pandas as pd
 import pingouin as pg
 import pytest
-from conftest import TESTS
+from helpers.paths import TESTS
 from perceptlab.analysis.anova.repeated_measures import rm_anova
 from statsmodels.stats.anova import AnovaRM
 

@@ -5,7 +5,7 @@ import json
 import numpy as np
 import pandas as pd
 import pytest
-from conftest import TESTS
+from helpers.paths import TESTS
 from perceptlab.analysis.anova.descriptives import descriptives
 
 FIXTURES = TESTS / "fixtures" / "analysis"

@@ -7,7 +7,7 @@ import re
 import numpy as np
 import pandas as pd
 import pytest
-from conftest import TESTS
+from helpers.paths import TESTS
 from perceptlab.analysis import planned_contrasts
 from perceptlab.analysis.anova._contrasts import poly_weights
 from perceptlab.analysis.anova.contrast_spec import parse_contrast

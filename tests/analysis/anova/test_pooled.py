@@ -5,7 +5,7 @@ import json
 import numpy as np
 import pandas as pd
 import pytest
-from conftest import TESTS
+from helpers.paths import TESTS
 from perceptlab.analysis.anova.repeated_measures import rm_anova
 
 FIXTURES = TESTS / "fixtures" / "analysis"

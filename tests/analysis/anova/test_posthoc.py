@@ -6,7 +6,7 @@ import numpy as np
 import pandas as pd
 import pingouin as pg
 import pytest
-from conftest import TESTS
+from helpers.paths import TESTS
 from perceptlab.analysis.anova.posthoc import pairwise
 from scipy import stats
 

@@ -9,7 +9,7 @@ import json
 import numpy as np
 import pandas as pd
 import pytest
-from conftest import TESTS
+from helpers.paths import TESTS
 from perceptlab.analysis import bradley_terry, bradley_terry_test, order_bias, pair_proportions
 
 FIXTURES = TESTS / "fixtures"

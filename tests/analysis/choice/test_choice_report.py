@@ -7,7 +7,7 @@ import re
 import numpy as np
 import pandas as pd
 import pytest
-from conftest import TESTS
+from helpers.paths import TESTS
 from perceptlab.analysis import bradley_terry, choice_figures, choice_report, pair_proportions
 from perceptlab.analysis.report._pieces import _cell
 

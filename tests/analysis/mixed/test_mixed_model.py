@@ -6,7 +6,7 @@ import json
 import numpy as np
 import pandas as pd
 import pytest
-from conftest import TESTS
+from helpers.paths import TESTS
 from perceptlab.analysis.anova.repeated_measures import rm_anova
 from perceptlab.analysis.mixed.model import mixed_model, mixed_pairwise, parse_random
 

@@ -9,7 +9,7 @@ import re
 import numpy as np
 import pandas as pd
 import pytest
-from conftest import TESTS
+from helpers.paths import TESTS
 from perceptlab.analysis import cli
 from perceptlab.analysis.report import apa
 from perceptlab.analysis.report.html import to_html

@@ -14,12 +14,11 @@ from pathlib import Path
 
 import pytest
 from fastapi.testclient import TestClient
+from helpers.paths import EXPERIMENTS
 from perceptlab.server.catalog.clips import mp4_seconds
 from perceptlab.server.config import Settings
 from perceptlab.server.design.loading import load_design
 from perceptlab.server.http.app import create_app
-
-from tests.conftest import EXPERIMENTS
 
 # the eight thesis designs: not the demo, nor the 2AFC designs (choice trials, not in the thesis)
 THESIS = sorted(

@@ -8,8 +8,8 @@ import time
 import uuid
 from pathlib import Path
 
-from conftest import build_design_clips
-from taking_part import app_client
+from helpers.clips import build_design_clips
+from helpers.taking_part import app_client
 
 TOKEN = "t0ken-for-the-hot-reload-tests"
 BEARER = {"Authorization": f"Bearer {TOKEN}"}

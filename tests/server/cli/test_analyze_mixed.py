@@ -9,7 +9,7 @@ import sys
 import numpy as np
 import pandas as pd
 import pytest
-from conftest import ROOT
+from helpers.paths import ROOT
 
 FIXTURES = ROOT / "tests" / "fixtures" / "analysis"
 MIXED = json.loads((FIXTURES / "mixed.json").read_text())

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import imageio_ffmpeg
 import numpy as np
-from conftest import ROOT
+from helpers.paths import ROOT
 
 THESIS = [
     "blink-closure",

@@ -8,7 +8,7 @@ from __future__ import annotations
 import subprocess
 import sys
 
-from conftest import ROOT
+from helpers.paths import ROOT
 from perceptlab.server.design.adaptive import alternative_make, grid_clips
 from perceptlab.server.design.loading import load_design
 

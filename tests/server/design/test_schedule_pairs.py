@@ -7,7 +7,7 @@ import sys
 from collections import Counter
 
 import pytest
-from conftest import ROOT
+from helpers.paths import ROOT
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from perceptlab.server.design.loading import load_design

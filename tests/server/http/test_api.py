@@ -2,42 +2,13 @@
 
 from __future__ import annotations
 
-import uuid
-
 import pytest
+from helpers.taking_part import answer, count, start
 from perceptlab.server.data.export import export_rows
 from perceptlab.server.design.schedule import schedule
 from perceptlab.server.store.db import make_engine, make_sessionmaker
 from perceptlab.server.store.models import Event, Participant, Response, Trial
-from sqlalchemy import func, select
-
-
-def start(client, slug="demo", client_id=None, secret=None):
-    body = {"client_id": client_id or uuid.uuid4().hex}
-    if secret:
-        body["resume_secret"] = secret
-    reply = client.post(f"/api/e/{slug}/participants", json=body)
-    assert reply.status_code == 200, reply.text
-    return reply.json()
-
-
-def answer(client, state, index, value=4, plays=1, key=None):
-    body = {
-        "trial_index": index,
-        "value": value,
-        "rt_ms": 812.5,
-        "plays": plays,
-        "idempotency_key": key or uuid.uuid4().hex,
-        "shown_at": "2026-12-14T10:00:00.000Z",
-        "rating_enabled_at": "2026-12-14T10:00:01.200Z",
-        "responded_at": "2026-12-14T10:00:02.012Z",
-    }
-    return client.post(f"/api/participants/{state['token']}/responses", json=body)
-
-
-def count(settings, model) -> int:
-    with make_sessionmaker(make_engine(settings.database_url))() as session:
-        return session.scalar(select(func.count()).select_from(model))
+from sqlalchemy import select
 
 
 def test_start_gives_the_scheduled_trials_without_revealing_conditions(client, settings):

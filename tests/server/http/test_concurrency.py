@@ -15,7 +15,7 @@ import time
 
 import httpx
 import pytest
-from conftest import LiveServer
+from helpers.servers import LiveServer
 
 BURST = 100
 STALL_S = 45  # two 30 s pool timeouts back to back would exceed this; a healthy burst takes ~1 s

@@ -8,65 +8,18 @@ The full size (1,000 participants) is `bench/load.py`; this is the bounded versi
 from __future__ import annotations
 
 import asyncio
-import subprocess
-import sys
 import threading
 import time
-from pathlib import Path
 
-import httpx
-from conftest import ROOT, LiveServer
+from helpers.load import check_database, stored_count
+from helpers.servers import LoggedServer
 from perceptlab.server.planning.bots import simulate
 from perceptlab.server.store.db import make_engine
-from perceptlab.server.store.models import Participant, Response, Trial
-from sqlalchemy import select, text
+from sqlalchemy import text
 from sqlalchemy.engine import Engine
 
 PARTICIPANTS, CONCURRENCY, TRIALS = 30, 15, 48
 SLUG = "load-48"
-
-
-class LoggedServer(LiveServer):
-    """`perceptlab serve` with its output kept in a file, so the test can read its errors."""
-
-    def __init__(self, database_url: str, experiments: Path, log: Path) -> None:
-        super().__init__(database_url, experiments)
-        self.log = log
-
-    @property
-    def env(self) -> dict[str, str]:
-        # Every bot starts from 127.0.0.1: the per-address limit on session starts would
-        # throttle the run, not protect it.
-        return {**super().env, "PERCEPTLAB_RATE_LIMIT_EXEMPT": '["127.0.0.1"]'}
-
-    def start(self) -> None:
-        command = [sys.executable, "-m", "perceptlab", "serve", "--port", str(self.port)]
-        command += ["--experiments", str(self.experiments)]
-        with self.log.open("ab") as out:
-            self.process = subprocess.Popen(
-                command, env=self.env, cwd=ROOT, stdout=out, stderr=subprocess.STDOUT
-            )
-        deadline = time.monotonic() + 30
-        while time.monotonic() < deadline:
-            try:
-                if httpx.get(self.url + "/", timeout=1).status_code == 200:
-                    return
-            except httpx.HTTPError:
-                if self.process.poll() is not None:
-                    break  # it exited: say why below
-                time.sleep(0.1)
-        raise RuntimeError(
-            "the server did not start within 30 s:\n" + self.log.read_text(errors="replace")[-3000:]
-        )
-
-    def kill(self) -> None:
-        self.process.kill()  # SIGKILL: no shutdown, no flush, connections cut mid-request
-        self.process.wait(timeout=10)
-
-
-def stored_count(engine: Engine) -> int:
-    with engine.connect() as connection:
-        return connection.scalar(text("select count(*) from responses")) or 0
 
 
 def wait_for_rows(engine: Engine, rows: int, done: threading.Event, limit_s: float = 60) -> None:
@@ -87,27 +40,6 @@ def run_bots(url: str, result: dict, done: threading.Event) -> None:
         )
     finally:
         done.set()
-
-
-def check_database(engine: Engine, records: list[dict]) -> tuple[int, int]:
-    """(lost, duplicated): acknowledged responses missing or different, trials with 2+ rows."""
-    rows: dict[tuple[str, int], list[tuple[float, str]]] = {}
-    query = (
-        select(Participant.token, Trial.index, Response.value, Response.idempotency_key)
-        .join(Trial, Trial.id == Response.trial_id)
-        .join(Participant, Participant.id == Trial.participant_id)
-    )
-    with engine.connect() as connection:
-        for token, index, value, key in connection.execute(query):
-            rows.setdefault((token, index), []).append((value, key))
-    lost = sum(
-        1
-        for record in records
-        if rows.get((record["token"], record["trial_index"]))
-        != [(record["value"], record["idempotency_key"])]
-    )
-    duplicated = sum(len(stored) - 1 for stored in rows.values())
-    return lost, duplicated
 
 
 def test_bots_survive_two_sigkills_with_nothing_lost_or_duplicated(

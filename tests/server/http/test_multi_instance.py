@@ -13,22 +13,22 @@ import threading
 import time
 from collections import Counter
 
-from conftest import Nginx
+from helpers.load import check_database, stored_count
+from helpers.servers import LoggedServer, Nginx
 from perceptlab.server.planning.bots import simulate
 from perceptlab.server.store.db import make_engine
 from perceptlab.server.store.models import Participant
 from sqlalchemy import select
-from test_load import LoggedServer, check_database, stored_count
 
 PARTICIPANTS, CONCURRENCY, TRIALS = 60, 20, 4
 SLUG = "instances-test"
 
 
 def test_two_instances_one_killed_nothing_lost(postgres_server, experiments_dir, tmp_path):
-    from conftest import _fresh_postgres
+    from helpers.postgres import fresh_postgres
     from perceptlab.server.store.migrate import upgrade
 
-    url, drop = _fresh_postgres(postgres_server)
+    url, drop = fresh_postgres(postgres_server)
     upgrade(url)
     engine = make_engine(url)
     first = LoggedServer(url, experiments_dir, tmp_path / "first.log")

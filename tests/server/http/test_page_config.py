@@ -8,8 +8,8 @@ import re
 import uuid
 
 import pytest
-from conftest import TESTS
 from fastapi.testclient import TestClient
+from helpers.paths import TESTS
 from perceptlab.server.config import Settings
 from perceptlab.server.design.loading import load_design
 from perceptlab.server.http.app import create_app

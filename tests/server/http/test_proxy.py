@@ -8,7 +8,7 @@ import uuid
 
 import httpx
 import pytest
-from conftest import LiveServer, Nginx
+from helpers.servers import LiveServer, Nginx
 from perceptlab.server.store.db import make_engine, make_sessionmaker
 from perceptlab.server.store.models import Participant
 from sqlalchemy import select

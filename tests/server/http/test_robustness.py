@@ -12,8 +12,8 @@ import uuid
 
 import httpx
 import pytest
-from conftest import LiveServer
 from fastapi.testclient import TestClient
+from helpers.servers import LiveServer
 from perceptlab.server.config import Settings
 from perceptlab.server.http.app import create_app
 from perceptlab.server.store.models import Participant, Response, Trial

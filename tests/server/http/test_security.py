@@ -18,8 +18,9 @@ from pathlib import Path
 
 import httpx
 import pytest
-from conftest import ROOT, LiveServer
 from fastapi.testclient import TestClient
+from helpers.paths import ROOT
+from helpers.servers import LiveServer
 from perceptlab.server.config import Settings
 from perceptlab.server.http.app import create_app
 from perceptlab.server.participation.limits import take_start
@@ -247,9 +248,8 @@ def test_the_policy_lets_a_session_run_in_chromium(secure_server):
     """The CSP blocks nothing the pages need: consent, a clip from a blob: URL, an answer."""
     if not CHROMIUM.exists():
         pytest.skip("Debian's chromium is not installed at /usr/bin/chromium")
-    from conftest import FLAGS
+    from helpers.browser import FLAGS, rate_likert, wait_screen
     from playwright.sync_api import sync_playwright
-    from test_browser import rate_likert, wait_screen
 
     with sync_playwright() as playwright:
         browser = playwright.chromium.launch(executable_path=str(CHROMIUM), args=FLAGS)

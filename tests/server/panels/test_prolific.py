@@ -12,15 +12,15 @@ import sys
 import uuid
 
 import pytest
-from conftest import ROOT
+from helpers.paths import ROOT
+from helpers.prolific_fake import TOKEN, FakeProlific
+from helpers.taking_part import backdate
 from imageio_ffmpeg import count_frames_and_secs
 from perceptlab.server.cli import main
 from perceptlab.server.config import Settings, get_settings
 from perceptlab.server.design.loading import load_design
 from perceptlab.server.panels import prolific_plan as plan
 from perceptlab.server.panels.prolific import Prolific, ProlificError
-from prolific_fake import TOKEN, FakeProlific
-from taking_part import backdate
 
 URL = "https://lab.example"
 PARAMS = "PROLIFIC_PID={{%PROLIFIC_PID%}}&STUDY_ID={{%STUDY_ID%}}&SESSION_ID={{%SESSION_ID%}}"

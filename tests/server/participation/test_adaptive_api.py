@@ -18,7 +18,10 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import pytest
-from conftest import ROOT, LiveServer, build_design_clips
+from helpers.clips import build_design_clips
+from helpers.paths import ROOT
+from helpers.servers import LiveServer
+from helpers.taking_part import app_client
 from perceptlab.analysis import QuestPlus, Staircase
 from perceptlab.server.catalog.clips import mp4_seconds
 from perceptlab.server.data.export import export_rows
@@ -29,7 +32,6 @@ from perceptlab.server.store.db import make_engine
 from perceptlab.server.store.models import Participant, Response, Trial
 from sqlalchemy import func, select
 from sqlalchemy.orm import Session
-from taking_part import app_client
 
 ALTERNATIVES = """
       alternatives:

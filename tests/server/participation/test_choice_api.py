@@ -6,6 +6,8 @@ from __future__ import annotations
 import json
 
 import pytest
+from helpers.psychds import psychds_problems
+from helpers.taking_part import answer, count, start
 from perceptlab.server.catalog.clips import MISSING
 from perceptlab.server.data.export import describe, export_rows
 from perceptlab.server.data.export_choice import CHOICE
@@ -15,8 +17,6 @@ from perceptlab.server.participation.participants import public_state
 from perceptlab.server.store.db import make_engine, make_sessionmaker
 from perceptlab.server.store.models import Participant, Response, Trial
 from sqlalchemy import select
-from test_api import answer, count, start
-from test_psychds import psychds_problems
 
 SLUG = "choice-test"
 

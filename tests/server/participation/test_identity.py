@@ -9,9 +9,7 @@ import re
 import uuid
 
 import pytest
-from perceptlab.server.data.export import export_rows
-
-from tests.taking_part import (
+from helpers.taking_part import (
     answer_all,
     app_client,
     backdate,
@@ -20,6 +18,7 @@ from tests.taking_part import (
     participant,
     started,
 )
+from perceptlab.server.data.export import export_rows
 
 TOKEN = "t0ken-for-the-identity-tests"
 
@@ -227,9 +226,9 @@ def unmigrated_url(request, tmp_path):
     if request.param == "sqlite":
         yield f"sqlite:///{tmp_path / 'old.db'}"
         return
-    from tests.conftest import _fresh_postgres
+    from helpers.postgres import fresh_postgres
 
-    url, drop = _fresh_postgres(request.getfixturevalue("postgres_server"))
+    url, drop = fresh_postgres(request.getfixturevalue("postgres_server"))
     yield url
     drop()
 

@@ -9,7 +9,8 @@ import os
 import subprocess
 import sys
 
-from conftest import ROOT
+from helpers.paths import ROOT
+from helpers.taking_part import answer_all, app_client, finish, participant, started
 from perceptlab.server.data.export import export_rows
 from perceptlab.server.participation.assignment import places
 from perceptlab.server.review.dashboard import summary
@@ -17,7 +18,6 @@ from perceptlab.server.review.exclusions import screened_data
 from perceptlab.server.review.roster import roster
 from perceptlab.server.store.models import Experiment
 from sqlalchemy import select
-from taking_part import answer_all, app_client, finish, participant, started
 
 TOKEN = "t0ken-for-the-pilot-tests"
 PLAYED = "2026-12-14T10:00:00Z"

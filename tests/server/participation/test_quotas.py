@@ -12,12 +12,7 @@ import uuid
 from collections import Counter
 
 import pytest
-from perceptlab.server.review.dashboard import summary
-from perceptlab.server.review.exclusions import screened_data
-from perceptlab.server.store.models import Participant
-from sqlalchemy import func, select
-
-from tests.taking_part import (
+from helpers.taking_part import (
     answer_all,
     app_client,
     backdate,
@@ -26,6 +21,10 @@ from tests.taking_part import (
     participant,
     started,
 )
+from perceptlab.server.review.dashboard import summary
+from perceptlab.server.review.exclusions import screened_data
+from perceptlab.server.store.models import Participant
+from sqlalchemy import func, select
 
 SLUG = "quota-panel"
 

@@ -15,12 +15,11 @@ from urllib.parse import parse_qs
 
 import httpx
 import pytest
+from helpers.browser import rate_likert, wait_screen
+from helpers.servers import LiveServer
 from perceptlab.server.store.db import make_engine, make_sessionmaker
 from perceptlab.server.store.models import Participant
 from sqlalchemy import select
-from test_browser import rate_likert, wait_screen
-
-from tests.conftest import LiveServer
 
 
 def take_trials(target, indices) -> None:

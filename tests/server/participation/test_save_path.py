@@ -5,9 +5,9 @@ statement."""
 from __future__ import annotations
 
 import pytest
+from helpers.taking_part import answer, count, start
 from perceptlab.server.store.models import Participant, Response, utcnow
 from sqlalchemy import event, update
-from test_api import answer, count, start
 
 
 def known_participant(client):

@@ -9,7 +9,8 @@ import random
 import uuid
 
 import pytest
-from conftest import TESTS
+from helpers.paths import TESTS
+from helpers.taking_part import count, start
 from perceptlab.server.data.export import describe, export_rows
 from perceptlab.server.data.psychds import description, tables
 from perceptlab.server.design.loading import load_design
@@ -20,7 +21,6 @@ from perceptlab.server.planning.simulated_ratings import RatingModel, ratings, s
 from perceptlab.server.review.exclusions import screened_data
 from perceptlab.server.store.db import make_engine, make_sessionmaker
 from perceptlab.server.store.models import Response
-from test_api import count, start
 
 
 def send(client, state, index, value, scales):

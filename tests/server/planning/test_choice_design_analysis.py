@@ -9,6 +9,7 @@ import random
 
 import pandas as pd
 import pytest
+from helpers.observers import demo, run_staircases
 from perceptlab.server.planning.choice_analysis import (
     analysed,
     prepared,
@@ -18,7 +19,7 @@ from perceptlab.server.planning.choice_analysis import (
     report_text,
     write_figures,
 )
-from test_simulated_choices import ChoiceModel, demo, run_staircases
+from perceptlab.server.planning.simulated_choices import ChoiceModel
 
 N_BOOT = 40  # the tables' shape, not the intervals' precision, is under test
 

@@ -12,8 +12,9 @@ import sys
 import uuid
 
 import pytest
-from conftest import ROOT, build_design_clips
 from fastapi.testclient import TestClient
+from helpers.clips import build_design_clips
+from helpers.paths import ROOT
 from perceptlab.server.config import Settings
 from perceptlab.server.http.app import create_app
 from perceptlab.server.store.db import make_engine

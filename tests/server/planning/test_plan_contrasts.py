@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
-from conftest import ROOT, TESTS
+from helpers.paths import ROOT, TESTS
 from perceptlab.analysis import cli
 from perceptlab.analysis.report.result import analyze
 from perceptlab.server.design.loading import DesignError, load_design

@@ -9,7 +9,7 @@ import subprocess
 import sys
 
 import pytest
-from conftest import ROOT
+from helpers.paths import ROOT
 from perceptlab.server.design.loading import load_design
 from perceptlab.server.planning.power import simulated_power
 from scipy.stats import binom, nct

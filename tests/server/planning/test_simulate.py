@@ -12,7 +12,7 @@ import time
 
 import httpx
 import pytest
-from conftest import LiveServer, free_port
+from helpers.servers import LiveServer, free_port
 from perceptlab.server.planning.bots import DeadlineReached, Refused, rating, simulate
 from perceptlab.server.store.db import make_engine
 from perceptlab.server.store.models import Response

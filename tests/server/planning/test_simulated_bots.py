@@ -16,7 +16,8 @@ from datetime import datetime
 import httpx
 import pandas as pd
 import pytest
-from conftest import LiveServer, build_design_clips
+from helpers.clips import build_design_clips
+from helpers.servers import LiveServer
 from perceptlab.analysis.report.result import analyze
 from perceptlab.server.catalog.clips import mp4_seconds
 from perceptlab.server.planning.bots import simulate

@@ -11,19 +11,14 @@ from pathlib import Path
 import httpx
 import pandas as pd
 import pytest
-from conftest import ROOT
-from perceptlab.analysis import Staircase, threshold_estimates
+from helpers.observers import DEMO, demo, run_staircases
+from perceptlab.analysis import threshold_estimates
 from perceptlab.server.catalog.clips import ClipLibrary
 from perceptlab.server.design.adaptive import alternative_make, clip_file, grid_clips
-from perceptlab.server.design.loading import DesignError, load_design, parse_design
+from perceptlab.server.design.loading import DesignError, parse_design
 from perceptlab.server.planning.simulated_choices import ChoiceClips, ChoiceModel, Sight
 
-DEMO = ROOT / "experiments" / "blink-duration-2afc.yaml"
 DECLARED = {"model": 9.5, "SL": 10.5}  # the demo's simulate: observer thresholds
-
-
-def demo():
-    return load_design(DEMO, check_files=False).design
 
 
 def fake_grid(design, root: Path, skip: set[str] = frozenset()) -> None:
@@ -125,37 +120,6 @@ def test_an_observer_on_a_rating_design_is_refused():
         parse_design(text, Path("r.yaml"), check_files=False)
 
 
-def run_staircases(design, model: ChoiceModel, rng: random.Random) -> tuple[float, list[dict]]:
-    """One participant's four interleaved staircases, answered through the bot's sight of
-    each trial (order drawn at random as the server does): their offset, and export rows."""
-    offset = model.participant(rng)
-    stairs = {
-        p.name: (
-            p,
-            Staircase(
-                grid=p.grid.values,
-                start=p.start,
-                up=p.up,
-                down=p.down,
-                steps=p.steps,
-                stop_reversals=p.stop.reversals,
-                stop_trials=p.stop.trials,
-            ),
-        )
-        for p in design.adaptive.procedures
-    }
-    rows = []
-    while running := [name for name, (_, s) in stairs.items() if s.value is not None]:
-        procedure, stair = stairs[rng.choice(running)]
-        x, order = stair.value, rng.choice(("ab", "ba"))
-        yes_first = 1 if procedure.yes_when == procedure.alternatives[0].name else 2
-        sight = Sight(procedure, x, yes_first if order == "ab" else 3 - yes_first)
-        yes = model.choose(sight, offset, rng) == sight.yes_position
-        stair.update(yes)
-        rows.append({"procedure": procedure.name, **procedure.levels, "x": x, "yes": int(yes)})
-    return offset, rows
-
-
 def test_twenty_observers_give_pooled_thresholds_covering_the_declared_ones():
     design = demo()
     model = ChoiceModel.of(design)
@@ -190,7 +154,7 @@ def test_twenty_bots_through_the_server_give_the_declared_thresholds(tmp_path, s
     import asyncio
     import json
 
-    from conftest import LiveServer
+    from helpers.servers import LiveServer
     from perceptlab.server.planning.bots import simulate
 
     folder = tmp_path / "experiments"
@@ -255,7 +219,8 @@ def test_bots_choosing_by_worths_give_their_bradley_terry_scale(tmp_path, sqlite
     import json
     import math
 
-    from conftest import LiveServer, build_design_clips
+    from helpers.clips import build_design_clips
+    from helpers.servers import LiveServer
     from perceptlab.server.planning.bots import simulate
 
     folder = tmp_path / "experiments"

@@ -15,7 +15,7 @@ import random
 
 import pandas as pd
 import pytest
-from conftest import ROOT
+from helpers.paths import ROOT
 from perceptlab.analysis.report.result import analyze
 from perceptlab.server.design.loading import load_design
 from perceptlab.server.design.schedule import between_cells, schedule

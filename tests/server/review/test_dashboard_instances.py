@@ -7,7 +7,7 @@ import re
 import uuid
 
 import httpx
-from conftest import LiveServer, Nginx
+from helpers.servers import LiveServer, Nginx
 
 TOKEN = "t0ken-for-the-instances-dashboard"
 
@@ -15,10 +15,10 @@ TOKEN = "t0ken-for-the-instances-dashboard"
 def test_two_instances_share_rows_decisions_and_recruiting(
     postgres_server, experiments_dir, tmp_path
 ):
-    from conftest import _fresh_postgres
+    from helpers.postgres import fresh_postgres
     from perceptlab.server.store.migrate import upgrade
 
-    url, drop = _fresh_postgres(postgres_server)
+    url, drop = fresh_postgres(postgres_server)
     upgrade(url)
     env = {"PERCEPTLAB_ADMIN_TOKEN": TOKEN, "PERCEPTLAB_RATE_LIMIT_EXEMPT": '["127.0.0.1"]'}
     first, second = LiveServer(url, experiments_dir, **env), LiveServer(url, experiments_dir, **env)

@@ -11,9 +11,9 @@ import subprocess
 import sys
 import uuid
 
-from conftest import ROOT
+from helpers.paths import ROOT
+from helpers.taking_part import app_client, begin, participant, started
 from perceptlab.server.review.exclusions import screened_data
-from taking_part import app_client, begin, participant, started
 
 TOKEN = "t0ken-for-the-live-dashboard-tests"
 BEARER = {"Authorization": f"Bearer {TOKEN}"}

@@ -6,13 +6,13 @@ from __future__ import annotations
 
 import time
 
-from conftest import _fresh_postgres
+from helpers.postgres import fresh_postgres
 from perceptlab.server.store.db import IDLE_PING_S, make_engine
 from sqlalchemy import create_engine, text
 
 
 def test_an_idle_dead_connection_is_replaced_and_a_busy_one_is_not_pinged(postgres_server):
-    url, drop = _fresh_postgres(postgres_server)
+    url, drop = fresh_postgres(postgres_server)
     engine = make_engine(url, pool_size=1)
     admin = create_engine(postgres_server, isolation_level="AUTOCOMMIT")
     pings: list[str] = []

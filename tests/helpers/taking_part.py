@@ -1,4 +1,9 @@
-"""Taking part through the participant API, as the page does, for the quota and identity tests.
+"""Taking part through the participant API, as the page does.
+
+`start`, `answer` and `count` are the API tests' steps on the `client` fixture (the demo by
+default); `app_client`, `begin`, `started`, `answer_all` and `finish` those of the quota,
+identity and panel tests, on an app of their own; `finish_on_panel` a whole panel session on
+a live server, over HTTP.
 
 `backdate` moves a session's clock back (its start and every response and event), which is how
 these tests let time pass: a session that has been quiet for a while, or one that took as long
@@ -10,11 +15,43 @@ from __future__ import annotations
 import uuid
 from datetime import timedelta
 
+import httpx
 from fastapi.testclient import TestClient
 from perceptlab.server.config import Settings
 from perceptlab.server.http.app import create_app
+from perceptlab.server.store.db import make_engine, make_sessionmaker
 from perceptlab.server.store.models import Event, Participant, Response
-from sqlalchemy import select, update
+from sqlalchemy import create_engine, func, select, update
+from sqlalchemy.orm import Session
+
+
+def start(client, slug="demo", client_id=None, secret=None):
+    body = {"client_id": client_id or uuid.uuid4().hex}
+    if secret:
+        body["resume_secret"] = secret
+    reply = client.post(f"/api/e/{slug}/participants", json=body)
+    assert reply.status_code == 200, reply.text
+    return reply.json()
+
+
+def answer(client, state, index, value=4, plays=1, key=None):
+    body = {
+        "trial_index": index,
+        "value": value,
+        "rt_ms": 812.5,
+        "plays": plays,
+        "idempotency_key": key or uuid.uuid4().hex,
+        "shown_at": "2026-12-14T10:00:00.000Z",
+        "rating_enabled_at": "2026-12-14T10:00:01.200Z",
+        "responded_at": "2026-12-14T10:00:02.012Z",
+    }
+    return client.post(f"/api/participants/{state['token']}/responses", json=body)
+
+
+def count(settings, model) -> int:
+    """Rows of `model` in the database of these settings."""
+    with make_sessionmaker(make_engine(settings.database_url))() as session:
+        return session.scalar(select(func.count()).select_from(model))
 
 
 def app_client(database_url: str, experiments_dir, **settings) -> TestClient:
@@ -86,3 +123,24 @@ def backdate(client, state: dict, minutes: float) -> None:
                 session.execute(
                     update(model).where(model.id == row_id).values(received_at=at - back)
                 )
+
+
+def finish_on_panel(live_server, pid: str) -> None:
+    """A prolific-test session for `pid`, answered and completed through the API."""
+    base = f"{live_server.url}/api"
+    state = httpx.post(
+        f"{base}/e/prolific-test/participants",
+        json={"client_id": uuid.uuid4().hex, "panel": {"PROLIFIC_PID": pid}},
+    ).json()
+    for trial in state["trials"]:
+        body = {"trial_index": trial["index"], "value": 3, "rt_ms": 500, "plays": 1}
+        body["idempotency_key"] = uuid.uuid4().hex
+        assert httpx.post(f"{base}/participants/{state['token']}/responses", json=body).is_success
+    engine = create_engine(live_server.database_url)
+    with Session(engine) as session, session.begin():  # the clips' playing time has passed
+        mine = Participant.token == state["token"]
+        started = session.scalar(select(Participant.started_at).where(mine))
+        moved = update(Participant).where(mine).values(started_at=started - timedelta(minutes=5))
+        session.execute(moved)
+    engine.dispose()
+    assert httpx.post(f"{base}/participants/{state['token']}/complete").is_success

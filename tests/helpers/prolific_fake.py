@@ -21,9 +21,10 @@ from datetime import UTC, datetime
 from decimal import ROUND_CEILING, Decimal, InvalidOperation
 
 import uvicorn
-from conftest import free_port
 from fastapi import FastAPI, Request
 from fastapi.responses import JSONResponse
+
+from helpers.servers import free_port
 
 TOKEN = "test-token-" + "x" * 20
 # Studies > Create a draft study: the fields perceptlab may send, and their rules.

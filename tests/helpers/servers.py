@@ -1,0 +1,178 @@
+"""Servers the tests start as separate processes: `perceptlab serve` as a user starts it (with
+its output in a file, when a test reads its errors) and Debian's nginx with the shipped
+configuration; and the free port each listens on."""
+
+from __future__ import annotations
+
+import itertools
+import os
+import random
+import shutil
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import httpx
+import pytest
+
+from helpers.paths import ROOT
+
+# Under pytest-xdist each worker takes its ports from a block of its own below Linux's
+# ephemeral range (32768-60999), so two workers never pick the same port in the moment between
+# the probe and the server's bind, and no outgoing connection holds one either.
+_FIRST_PORT, _PORTS_PER_WORKER = 20_000, 400
+_WORKER = os.environ.get("PYTEST_XDIST_WORKER", "")
+if _WORKER.startswith("gw") and _WORKER[2:].isdigit():
+    _block = _FIRST_PORT + int(_WORKER[2:]) % 30 * _PORTS_PER_WORKER
+    _start = random.randrange(_PORTS_PER_WORKER)  # not the same ports as the last run
+    _CANDIDATES = (_block + (_start + step) % _PORTS_PER_WORKER for step in itertools.count())
+else:
+    _CANDIDATES = None
+
+
+def free_port() -> int:
+    """A port nothing listens on now: the kernel's choice, or the next of this xdist worker's."""
+    if _CANDIDATES is None:
+        with socket.socket() as probe:
+            probe.bind(("127.0.0.1", 0))
+            return probe.getsockname()[1]
+    for _ in range(_PORTS_PER_WORKER):
+        port = next(_CANDIDATES)
+        with socket.socket() as probe:
+            try:
+                probe.bind(("127.0.0.1", port))
+            except OSError:
+                continue  # taken (by anything on the machine): the next one
+            return port
+    raise RuntimeError(f"no free port among worker {_WORKER}'s {_PORTS_PER_WORKER}")
+
+
+class LiveServer:
+    """`perceptlab serve` in a subprocess, as a user starts it."""
+
+    def __init__(self, database_url: str, experiments: Path, **env: str) -> None:
+        self.database_url, self.experiments, self.extra_env = database_url, experiments, env
+        self.port = free_port()
+        self.url = f"http://127.0.0.1:{self.port}"
+        self.process: subprocess.Popen | None = None
+
+    @property
+    def env(self) -> dict[str, str]:
+        return {**os.environ, "DATABASE_URL": self.database_url, **self.extra_env}
+
+    def start(self) -> None:
+        command = [
+            sys.executable,
+            "-m",
+            "perceptlab",
+            "serve",
+            "--port",
+            str(self.port),
+            "--experiments",
+            str(self.experiments),
+        ]
+        self.process = subprocess.Popen(command, env=self.env, cwd=ROOT)
+        deadline = time.monotonic() + 30
+        while time.monotonic() < deadline:
+            try:
+                if httpx.get(self.url + "/", timeout=1).status_code == 200:
+                    return
+            except httpx.HTTPError:
+                time.sleep(0.2)
+        raise RuntimeError("the server did not start within 30 s")
+
+    def stop(self) -> None:
+        if self.process:
+            self.process.terminate()
+            self.process.wait(timeout=10)
+
+    def cli(self, *args: str) -> subprocess.CompletedProcess:
+        return subprocess.run(
+            [sys.executable, "-m", "perceptlab", *args],
+            env=self.env,
+            cwd=ROOT,
+            capture_output=True,
+            text=True,
+            check=False,
+        )
+
+
+class LoggedServer(LiveServer):
+    """`perceptlab serve` with its output kept in a file, so the test can read its errors."""
+
+    def __init__(self, database_url: str, experiments: Path, log: Path) -> None:
+        super().__init__(database_url, experiments)
+        self.log = log
+
+    @property
+    def env(self) -> dict[str, str]:
+        # Every bot starts from 127.0.0.1: the per-address limit on session starts would
+        # throttle the run, not protect it.
+        return {**super().env, "PERCEPTLAB_RATE_LIMIT_EXEMPT": '["127.0.0.1"]'}
+
+    def start(self) -> None:
+        command = [sys.executable, "-m", "perceptlab", "serve", "--port", str(self.port)]
+        command += ["--experiments", str(self.experiments)]
+        with self.log.open("ab") as out:
+            self.process = subprocess.Popen(
+                command, env=self.env, cwd=ROOT, stdout=out, stderr=subprocess.STDOUT
+            )
+        deadline = time.monotonic() + 30
+        while time.monotonic() < deadline:
+            try:
+                if httpx.get(self.url + "/", timeout=1).status_code == 200:
+                    return
+            except httpx.HTTPError:
+                if self.process.poll() is not None:
+                    break  # it exited: say why below
+                time.sleep(0.1)
+        raise RuntimeError(
+            "the server did not start within 30 s:\n" + self.log.read_text(errors="replace")[-3000:]
+        )
+
+    def kill(self) -> None:
+        self.process.kill()  # SIGKILL: no shutdown, no flush, connections cut mid-request
+        self.process.wait(timeout=10)
+
+
+NGINX = Path(shutil.which("nginx") or "/usr/sbin/nginx")
+
+
+class Nginx:
+    """Debian's nginx running the shipped deploy/nginx.conf in front of local upstreams."""
+
+    def __init__(self, folder: Path, upstream_ports: list[int]) -> None:
+        if not NGINX.exists():
+            pytest.skip(
+                "Debian's nginx is not installed at /usr/sbin/nginx (apt-get install nginx)"
+            )
+        self.port = free_port()
+        self.url = f"http://127.0.0.1:{self.port}"
+        self.access_log = folder / "access.log"
+        config = (ROOT / "deploy" / "nginx.conf").read_text()
+        assert "server app:8000;" in config and "listen 80;" in config
+        servers = "\n".join(f"server 127.0.0.1:{port};" for port in upstream_ports)
+        config = config.replace("server app:8000;", servers)
+        config = config.replace("listen 80;", f"listen 127.0.0.1:{self.port};")
+        config = config.replace("/dev/stdout", str(self.access_log))
+        (folder / "nginx.conf").write_text(config)
+        settings = f"daemon off; pid {folder}/nginx.pid; error_log {folder}/error.log;"
+        self.process = subprocess.Popen(
+            [NGINX, "-p", str(folder), "-c", str(folder / "nginx.conf"), "-g", settings]
+        )
+        deadline = time.monotonic() + 20
+        while time.monotonic() < deadline:
+            try:
+                httpx.get(self.url + "/", timeout=1)
+                return
+            except httpx.HTTPError:
+                if self.process.poll() is not None:
+                    break
+                time.sleep(0.1)
+        raise RuntimeError("nginx did not start: " + (folder / "error.log").read_text())
+
+    def stop(self) -> None:
+        self.process.terminate()
+        self.process.wait(timeout=10)
