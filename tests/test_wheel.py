@@ -40,12 +40,22 @@ def _run(*command: str | Path, cwd: Path, env: dict[str, str] | None = None) -> 
     return done.stdout + done.stderr
 
 
+# What the build leaves out of its copy of the checkout: what is not the source (as in
+# .dockerignore) and the checkout's own build output.
+NOT_SOURCE = [".git", ".venv", "node_modules", "build", "*.egg-info", "site", "__pycache__"]
+NOT_SOURCE += [".pytest_cache", ".hypothesis", ".ruff_cache", "clips", "plots", "perceptlab.db*"]
+
+
 @pytest.fixture(scope="module")
 def wheel(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("wheel")
+    # Built from a copy of the checkout: setuptools writes build/ and perceptlab.egg-info where
+    # it builds, and would pack what an earlier build left in build/ (a module since removed).
+    source = tmp_path_factory.mktemp("source") / "perceptlab"
+    shutil.copytree(ROOT, source, ignore=shutil.ignore_patterns(*NOT_SOURCE))
     # No build isolation: the build backend comes from the test environment (no downloads).
     _run(sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "-w", out, ".",
-         cwd=ROOT)  # fmt: skip
+         cwd=source)  # fmt: skip
     (found,) = out.glob("perceptlab-*.whl")
     return found
 

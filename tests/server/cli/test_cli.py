@@ -184,11 +184,14 @@ def test_analyze_slug_runs_the_designs_analysis_on_stored_responses(tmp_path):
 
     url = f"sqlite:///{tmp_path / 'a.db'}"
     upgrade(url)
-    perceptlab("stimuli", "build", "--quiet", "experiments/demo.yaml")
+    # A copy of the demo, so that its clips are built in tmp_path, not in the checkout.
+    experiments = tmp_path / "experiments"
+    experiments.mkdir()
+    for name in ("demo.yaml", "demo.csv"):
+        shutil.copy(ROOT / "experiments" / name, experiments)
+    perceptlab("stimuli", "build", "--quiet", str(experiments / "demo.yaml"))
     rng = random.Random(3)
-    with TestClient(
-        create_app(Settings(database_url=url, experiments_dir=ROOT / "experiments"))
-    ) as client:
+    with TestClient(create_app(Settings(database_url=url, experiments_dir=experiments))) as client:
         for _ in range(6):
             state = client.post(
                 "/api/e/demo/participants", json={"client_id": uuid.uuid4().hex}
@@ -217,9 +220,8 @@ def test_analyze_slug_runs_the_designs_analysis_on_stored_responses(tmp_path):
                 "idempotency_key": uuid.uuid4().hex,
             }
             assert client.post(f"/api/participants/{quitter['token']}/responses", json=body)
-    result = perceptlab(
-        "analyze", "demo", "--format", "json", env={**os.environ, "DATABASE_URL": url}
-    )
+    env = {**os.environ, "DATABASE_URL": url, "PERCEPTLAB_EXPERIMENTS_DIR": str(experiments)}
+    result = perceptlab("analyze", "demo", "--format", "json", env=env)
     assert result.returncode == 0, result.stderr
     report = json.loads(result.stdout)
     anova = {row["effect"]: row for row in report["anova"]}
