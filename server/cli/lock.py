@@ -4,22 +4,23 @@ from __future__ import annotations
 
 import argparse
 
+from perceptlab.server.cli.common import database_session
 
-def add_arguments(parser: argparse.ArgumentParser) -> None:
+
+def add_lock(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("slug")
     parser.add_argument(
         "--check", action="store_true", help="only say whether the design still matches its lock"
     )
+    parser.set_defaults(run=_lock)
 
 
-def run(args: argparse.Namespace) -> int:
+def _lock(args: argparse.Namespace) -> int:
     """Print the lock's hash; with --check, exit 1 when the design no longer matches it."""
-    from perceptlab.server.config import get_settings
     from perceptlab.server.data.export import iso_utc
     from perceptlab.server.planning.lock import lock, status
-    from perceptlab.server.store.db import make_engine, make_sessionmaker
 
-    with make_sessionmaker(make_engine(get_settings().database_url))() as session:
+    with database_session() as session:
         if args.check:
             state = status(session, args.slug)
             print(state["message"])

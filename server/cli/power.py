@@ -7,8 +7,10 @@ import json
 import sys
 from pathlib import Path
 
+from perceptlab.server.cli.common import load
 
-def add_arguments(parser: argparse.ArgumentParser) -> None:
+
+def add_power(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("file", type=Path, help="the design YAML (with simulate: and analysis:)")
     parser.add_argument(
         "--participants", default="20,40,60", help="numbers of participants, comma-separated"
@@ -18,10 +20,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--format", choices=["text", "json"], default="text")
     parser.add_argument("--plot", type=Path, help="write power against N as a PNG")
+    parser.set_defaults(run=_power)
 
 
-def run(args: argparse.Namespace) -> int:
-    from perceptlab.server.design.loading import load_design
+def _power(args: argparse.Namespace) -> int:
     from perceptlab.server.planning.power import plot, simulated_power
 
     try:
@@ -30,7 +32,7 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError(
             f"--participants: '{args.participants}' is not a list of numbers"
         ) from None
-    design = load_design(args.file, check_files=False).design
+    design = load(args.file, check_files=False).design
     table = simulated_power(
         design,
         participants,

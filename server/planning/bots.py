@@ -28,9 +28,7 @@ honoured, as the participant's page does.
 
 from __future__ import annotations
 
-import argparse
 import asyncio
-import json
 import random
 import statistics
 import time
@@ -379,63 +377,3 @@ def _retry_after(reply: httpx.Response | None) -> float | None:
         return min(60.0, max(0.0, float(header))) if header else None
     except ValueError:  # an HTTP date: fall back to our own backoff
         return None
-
-
-def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--url", required=True, help="the server, e.g. http://127.0.0.1:8000")
-    parser.add_argument("--experiment", required=True, help="the experiment's slug")
-    parser.add_argument("--participants", type=int, default=10)
-    parser.add_argument("--concurrency", type=int, default=10)
-    parser.add_argument("--think-ms", type=float, default=0, help="mean pause before each answer")
-    parser.add_argument("--deadline", type=float, default=600, help="give up after this many s")
-    parser.add_argument("--seed", type=int, default=None, help="for reproducible ratings")
-    parser.add_argument(
-        "--design",
-        type=Path,
-        help="the design file, whose simulate: model the bots rate from (default: the "
-        "experiments folder's design of the slug, if any)",
-    )
-    parser.add_argument(
-        "--realtime", action="store_true", help="wait each clip's length, as a person does"
-    )
-
-
-def _design_of(slug: str) -> Path | None:
-    """The experiments folder's design file of `slug` (PERCEPTLAB_EXPERIMENTS_DIR), if any."""
-    from perceptlab.server.config import get_settings
-    from perceptlab.server.design.loading import DesignError, load_design
-
-    for path in sorted(Path(get_settings().experiments_dir).glob("*.yaml")):
-        try:
-            if load_design(path, check_files=False).design.slug == slug:
-                return path
-        except DesignError:
-            continue
-    return None
-
-
-def run(args: argparse.Namespace) -> int:
-    """Print the JSON summary; exit 1 unless every participant completed."""
-    summary = asyncio.run(
-        simulate(
-            args.url,
-            args.experiment,
-            args.participants,
-            args.concurrency,
-            think_ms=args.think_ms,
-            deadline_s=args.deadline,
-            seed=args.seed,
-            design_file=args.design or _design_of(args.experiment),
-            realtime=args.realtime,
-        )
-    )
-    print(json.dumps(summary, indent=1))
-    return 0 if summary["completed"] == summary["participants"] else 1
-
-
-if __name__ == "__main__":
-    import sys
-
-    main = argparse.ArgumentParser(prog="perceptlab simulate", description=__doc__)
-    add_arguments(main)
-    sys.exit(run(main.parse_args()))

@@ -7,12 +7,10 @@ from __future__ import annotations
 import argparse
 import subprocess
 import sys
-from pathlib import Path
 
 import pytest
+from helpers.paths import ROOT
 from perceptlab.server.cli import COMMANDS, build_parser
-
-ROOT = Path(__file__).resolve().parents[3]
 
 HEAVY = {"httpx", "pandas", "numpy", "scipy", "statsmodels", "matplotlib"}
 # not heavy as such, but `perceptlab --help` has no use for them either

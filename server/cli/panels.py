@@ -1,28 +1,96 @@
-"""`perceptlab prolific create|publish|submissions|review|bonus`: what each command does.
+"""Crowdsourcing panels: `perceptlab prolific create|publish|submissions|review|bonus` through
+Prolific's API (PROLIFIC_API_TOKEN), and `perceptlab mturk-question`.
 
-The parser is in `cli.py`; these run when a command does, so `perceptlab --help` imports
-nothing of this. What is decided lives in `study.prolific_plan`, how it is sent in
-`study.prolific`; here it is printed and, with --apply, done.
+What is decided lives in `panels.prolific_plan`, how it is sent in `panels.prolific`; here it
+is printed and, with --apply, done.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-from collections import Counter
+import sys
+from pathlib import Path
 
-from perceptlab.server.config import get_settings
-from perceptlab.server.design.loading import load_design
-from perceptlab.server.panels import prolific_plan as plan
-from perceptlab.server.panels.prolific import Prolific
+from perceptlab.server.cli.common import database_session, load
+
+
+def add_mturk_question(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("slug")
+    parser.add_argument("--url", required=True, help="the public base URL, e.g. https://lab.org")
+    parser.add_argument("--frame-height", type=int, default=800)
+    parser.set_defaults(run=_mturk_question)
+
+
+def add_prolific(parser: argparse.ArgumentParser) -> None:
+    parser.description = (
+        "Prolific's API with the token in PROLIFIC_API_TOKEN (PROLIFIC_API_URL: another "
+        "service). review and bonus only print what they would do unless --apply."
+    )
+    sub = parser.add_subparsers(title="prolific commands")
+    create = sub.add_parser("create", help="create a draft study from a design file")
+    create.add_argument("file", type=Path, help="the design YAML (recruitment: prolific)")
+    create.add_argument("--url", required=True, help="the public base URL, e.g. https://lab.org")
+    create.add_argument("--reward", required=True, help="per participant, e.g. 2.50 (currency)")
+    create.add_argument("--minutes", type=int, help="estimated minutes (default: from the clips)")
+    create.add_argument("--seconds-per-response", type=float, default=4.0)
+    create.add_argument("--overhead-minutes", type=float, default=2.0)
+    create.add_argument(
+        "--devices", default="desktop", help="comma-separated: desktop,tablet,mobile"
+    )
+    create.add_argument("--dry-run", action="store_true", help="print the request, send nothing")
+    create.set_defaults(run=_create)
+
+    publish = sub.add_parser("publish", help="publish a draft study (recruiting starts)")
+    publish.add_argument("study", help="the Prolific study id")
+    publish.set_defaults(run=_publish)
+
+    listing = sub.add_parser("submissions", help="list a study's submissions")
+    listing.add_argument("study", help="the Prolific study id")
+    listing.add_argument("--format", choices=["text", "json"], default="text")
+    listing.set_defaults(run=_submissions)
+
+    review = sub.add_parser(
+        "review", help="approve completed sessions the exclusion rules keep; reject/return others"
+    )
+    review.add_argument("slug", help="the experiment whose sessions and rules decide")
+    review.add_argument("study", help="the Prolific study id")
+    review.add_argument("--excluded", choices=["reject", "return"], default="reject")
+    review.add_argument("--apply", action="store_true", help="do it (default: print only)")
+    review.set_defaults(run=_review)
+
+    bonus = sub.add_parser("bonus", help="pay bonuses: set them up, then pay")
+    bonus.add_argument("study", help="the Prolific study id")
+    amounts = bonus.add_mutually_exclusive_group(required=True)
+    amounts.add_argument("--csv", type=Path, help="participant_id,amount lines")
+    amounts.add_argument("--amount", help="this much to every approved participant, e.g. 0.50")
+    bonus.add_argument("--apply", action="store_true", help="pay (default: print only)")
+    bonus.set_defaults(run=_bonus)
+
+
+def _mturk_question(args: argparse.Namespace) -> int:
+    from perceptlab.server.design.schema import is_slug
+    from perceptlab.server.panels.protocols import external_question
+
+    if not is_slug(args.slug):
+        raise ValueError(f"slug: '{args.slug}' is not a valid experiment slug")
+    if not args.url.startswith(("https://", "http://")):
+        raise ValueError("--url must start with https:// (panels embed only https pages)")
+    url = f"{args.url.rstrip('/')}/e/{args.slug}"
+    sys.stdout.write(external_question(url, args.frame_height))
+    return 0
 
 
 def _api():
+    from perceptlab.server.panels.prolific import Prolific
+
     return Prolific.from_environment()
 
 
-def create(args: argparse.Namespace) -> int:
-    loaded = load_design(args.file, check_files=False)
+def _create(args: argparse.Namespace) -> int:
+    from perceptlab.server.panels import prolific_plan as plan
+
+    loaded = load(args.file, check_files=False)
     reward = plan.cents(args.reward)
     if args.minutes is not None:
         if args.minutes < 1:
@@ -51,14 +119,14 @@ def create(args: argparse.Namespace) -> int:
     return 0
 
 
-def publish(args: argparse.Namespace) -> int:
+def _publish(args: argparse.Namespace) -> int:
     with _api() as api:
         study = api.publish(args.study)
     print(f"study {args.study}: {study.get('status', 'publishing')}")
     return 0
 
 
-def submissions(args: argparse.Namespace) -> int:
+def _submissions(args: argparse.Namespace) -> int:
     with _api() as api:
         listed = api.submissions(args.study)
     if args.format == "json":
@@ -71,11 +139,13 @@ def submissions(args: argparse.Namespace) -> int:
     return 0
 
 
-def review(args: argparse.Namespace) -> int:
-    from perceptlab.server.review.exclusions import screened_data  # pandas: only when reviewing
-    from perceptlab.server.store.db import make_engine, make_sessionmaker
+def _review(args: argparse.Namespace) -> int:
+    from collections import Counter
 
-    with make_sessionmaker(make_engine(get_settings().database_url))() as session:
+    from perceptlab.server.panels import prolific_plan as plan
+    from perceptlab.server.review.exclusions import screened_data
+
+    with database_session() as session:
         excluded = screened_data(session, args.slug).excluded
         records = plan.panel_records(session, args.slug)
     with _api() as api:
@@ -108,7 +178,9 @@ def review(args: argparse.Namespace) -> int:
     return 0
 
 
-def bonus(args: argparse.Namespace) -> int:
+def _bonus(args: argparse.Namespace) -> int:
+    from perceptlab.server.panels import prolific_plan as plan
+
     sheet = None
     if args.csv is not None:
         try:

@@ -1,0 +1,104 @@
+"""`perceptlab stimuli build|plot`: the clips a design names, rendered; curves drawn."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from perceptlab.server.cli.common import load
+
+
+def add_stimuli(parser: argparse.ArgumentParser) -> None:
+    commands = parser.add_subparsers(title="stimuli commands")
+    build = commands.add_parser("build", help="render the clips a design names")
+    build.add_argument("files", nargs="+", type=Path)
+    build.add_argument("--quiet", action="store_true")
+    build.add_argument(
+        "--render",
+        choices=["schematic", "mesh"],
+        default=None,
+        help="renderer for every face clip that does not name one (make.render)",
+    )
+    build.add_argument(
+        "--jobs",
+        type=_positive_int,
+        default=None,
+        help="clips rendered at once, one process each (default: every core; 1: one at a time)",
+    )
+    build.add_argument(
+        "--size",
+        type=_frame_size,
+        default=None,
+        metavar="WxH",
+        help="render at W x H pixels instead of the design's clips.width/height (previews, "
+        "test builds; a later build at the design's size renders the clips again)",
+    )
+    build.set_defaults(run=_stimuli_build)
+    plot = commands.add_parser(
+        "plot", help="draw the curve families, or single built clips' curves (--clip), as PNG"
+    )
+    plot.add_argument("out_dir", nargs="?", type=Path, default=Path("stimuli/plots"))
+    plot.add_argument(
+        "--clip",
+        action="append",
+        type=Path,
+        default=[],
+        help="a built clip or its curve CSV: plot its smile, head pitch and blink (repeatable)",
+    )
+    plot.set_defaults(run=_stimuli_plot)
+
+
+def _positive_int(text: str) -> int:
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
+    return value
+
+
+def _frame_size(text: str) -> tuple[int, int]:
+    """``"WxH"`` → (width, height), both even and at least 16 (what the encoder takes)."""
+    width, sep, height = text.lower().partition("x")
+    if not sep or not width.isdigit() or not height.isdigit():
+        raise argparse.ArgumentTypeError(f"expected WIDTHxHEIGHT such as 160x120, got {text!r}")
+    size = int(width), int(height)
+    if min(size) < 16 or size[0] % 2 or size[1] % 2:
+        raise argparse.ArgumentTypeError(f"width and height must be even and >= 16, got {text!r}")
+    return size
+
+
+def _stimuli_build(args: argparse.Namespace) -> int:
+    from perceptlab.server.design.adaptive import grid_clips
+    from perceptlab.stimuli.pipeline.build import ClipSpec, build_clips
+
+    for file in args.files:
+        loaded = load(file, check_files=False)
+        design = loaded.design
+        specs = [
+            ClipSpec(stimulus=s.id, file=s.file, levels=dict(s.levels), make=dict(s.make))
+            for s in design.every_stimulus + grid_clips(design)  # the adaptive grid too
+        ]
+        if args.render:
+            from perceptlab.stimuli.mesh.views import use_renderer
+
+            specs = use_renderer(specs, args.render)
+        width, height = args.size or (design.clips.width, design.clips.height)
+        manifest = build_clips(
+            specs,
+            loaded.clip_dir,
+            fps=design.clips.fps,
+            width=width,
+            height=height,
+            progress=not args.quiet,
+            jobs=args.jobs,
+        )
+        print(f"{file}: {len(specs)} clips, manifest {manifest}")
+    return 0
+
+
+def _stimuli_plot(args: argparse.Namespace) -> int:
+    from perceptlab.stimuli.models.plot import plot_clip, plot_families
+
+    paths = [plot_clip(c, args.out_dir) for c in args.clip] or plot_families(args.out_dir)
+    for path in paths:
+        print(path)
+    return 0
