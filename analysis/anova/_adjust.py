@@ -3,9 +3,8 @@
 from __future__ import annotations
 
 import numpy as np
+from perceptlab.analysis.options import ADJUSTMENTS, P_ADJUSTMENTS
 from scipy import stats
-
-ADJUSTMENTS = ("tukey", "bonferroni", "holm", "sidak", "none")
 
 
 def adjust_family(
@@ -43,9 +42,6 @@ def adjust_family(
     if adjust not in ("bonferroni", "holm"):
         raise ValueError(f"`adjust` must be one of {ADJUSTMENTS}, not {adjust!r}")
     return p, adjust_p(p, adjust), crit
-
-
-P_ADJUSTMENTS = ("holm", "bonferroni", "sidak", "none")
 
 
 def adjust_p(p: np.ndarray, adjust: str) -> np.ndarray:

@@ -14,19 +14,64 @@ covariance Sigma of the within cells, which is where the models differ:
   that spans strata (e.g. groups compared at one within level) combines them, with
   Satterthwaite's df  (sum_W v_W)^2 / sum_W (v_W^2 / df_W).
 * ``pooled`` (``aov(y ~ ... + Error(participant))``): two strata, the between-participant one
-  and a single within stratum whose MSE pools the error SS of every within effect.
+  and a single within stratum whose MSE pools the error SS of every within effect. The
+  univariate model under the pooled error: callers ask for it as ``model="univariate",
+  error="pooled"`` (:func:`comparison_error`), and the results name it "pooled".
 """
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 from itertools import combinations
 
 import numpy as np
 from perceptlab.analysis.anova._cells import CellMatrix
 from perceptlab.analysis.anova._contrasts import within_matrix
+from perceptlab.analysis.options import ERRORS, POSTHOC_MODELS
 
-ERROR_MODELS = ("multivariate", "univariate", "pooled")
+# The covariance models of the comparisons, as the results name them (column ``model``).
+ERROR_MODELS: tuple[str, ...] = (*POSTHOC_MODELS, "pooled")
+
+
+def comparison_error(model: str | None, error: str, stacklevel: int = 3) -> str:
+    """The covariance model (one of ``ERROR_MODELS``) of comparisons under ``model`` and
+    ``error``: ``model`` (default multivariate), or "pooled" for the univariate model
+    under the pooled error.
+
+    ``model="pooled"``, the old spelling of ``model="univariate", error="pooled"``, still
+    works with a DeprecationWarning (``stacklevel`` points it at the caller's caller).
+
+    >>> comparison_error(None, "separate"), comparison_error(None, "pooled")
+    ('multivariate', 'pooled')
+    >>> comparison_error("univariate", "pooled")
+    'pooled'
+    """
+    if model == "pooled":
+        warnings.warn(
+            "model='pooled' is deprecated: write model='univariate', error='pooled' (or "
+            "error='pooled' alone)",
+            DeprecationWarning,
+            stacklevel=stacklevel,
+        )
+        model, error = "univariate", "pooled"
+    if model not in (None, *POSTHOC_MODELS):
+        raise ValueError(f"`model` must be one of {POSTHOC_MODELS}, not {model!r}")
+    if error not in ERRORS:
+        raise ValueError(f"`error` must be one of {ERRORS}, not {error!r}")
+    if error == "pooled":
+        if model not in (None, "univariate"):
+            raise pooled_refusal(model)
+        return "pooled"
+    return model or "multivariate"
+
+
+def pooled_refusal(model: str) -> ValueError:
+    """The error refusing the pooled error with ``model`` (it is a univariate model)."""
+    return ValueError(
+        f"the pooled error is a univariate model: it cannot be combined with "
+        f"model {model!r} (leave the model out or say 'univariate')"
+    )
 
 
 @dataclass(frozen=True)

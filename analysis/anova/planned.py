@@ -14,8 +14,12 @@ from perceptlab.analysis.anova.posthoc import (
     check_options,
     contrast_stats,
 )
-
-CONTRAST_ADJUSTMENTS = ("none", "bonferroni", "holm", "sidak")
+from perceptlab.analysis.options import (
+    CONTRAST_ADJUSTMENTS,
+    ContrastAdjustment,
+    ErrorModel,
+    PosthocModel,
+)
 
 
 def as_spec(contrast) -> ContrastSpec:
@@ -80,16 +84,26 @@ def _rows(spec, by, names, est, se, df, adjust, alpha, model) -> list[list]:
 
 
 def contrasts_cells(
-    cells: CellMatrix, contrast, adjust: str = "none", alpha: float = 0.05, model="multivariate"
+    cells: CellMatrix,
+    contrast,
+    adjust: ContrastAdjustment = "none",
+    alpha: float = 0.05,
+    model: PosthocModel | None = None,
+    error: ErrorModel = "separate",
 ) -> pd.DataFrame:
     """:func:`planned_contrasts` on a validated :class:`~._cells.CellMatrix`."""
+    covariance = check_options("none", model, error, stacklevel=4)
+    return _contrasts(cells, contrast, adjust, alpha, covariance)
+
+
+def _contrasts(cells: CellMatrix, contrast, adjust: str, alpha: float, covariance: str):
     _check_adjust(adjust)
     spec = as_spec(contrast)
     factors, families = contrast_families(spec, cells.levels)
     out = []
     for by, names, weights in families:
-        est, se, df = contrast_stats(cells, factors, weights, model)
-        out += _rows(spec, by, names, est, se, df, adjust, alpha, model)
+        est, se, df = contrast_stats(cells, factors, weights, covariance)
+        out += _rows(spec, by, names, est, se, df, adjust, alpha, covariance)
     return pd.DataFrame(out, columns=POSTHOC_COLUMNS)
 
 
@@ -118,9 +132,10 @@ def planned_contrasts(
     within=None,
     between=None,
     contrast=None,
-    adjust: str = "none",
+    adjust: ContrastAdjustment = "none",
     alpha: float = 0.05,
-    model: str = "multivariate",
+    model: PosthocModel | None = None,
+    error: ErrorModel = "separate",
 ) -> pd.DataFrame:
     """Planned contrasts of estimated marginal means: polynomial trends or custom weights.
 
@@ -140,8 +155,10 @@ def planned_contrasts(
         for polynomial contrasts is "none".
     alpha : float
         1 - confidence level of the (adjusted) intervals.
-    model : {"multivariate", "univariate", "pooled"}
-        The error model, as for :func:`~.posthoc.pairwise`: the same for every adjustment.
+    model : {"multivariate", "univariate"}, optional
+    error : {"separate", "pooled"}
+        The error model, as for :func:`~.posthoc.pairwise`: the same for every adjustment
+        (``model="pooled"``, deprecated, is ``error="pooled"``).
 
     Returns
     -------
@@ -181,8 +198,8 @@ def planned_contrasts(
     >>> bool(np.isclose(res.estimate[0], np.dot([-3, -1, 1, 3], means)))
     True
     """
-    check_options("none", model)
+    covariance = check_options("none", model, error, stacklevel=4)
     if contrast is None:
         raise ValueError("`contrast` is required, e.g. 'duration=poly'")
     cells = build_cells(data, dv, subject, within, between)
-    return contrasts_cells(cells, contrast, adjust, alpha, model)
+    return _contrasts(cells, contrast, adjust, alpha, covariance)

@@ -6,9 +6,10 @@ from itertools import product
 
 import numpy as np
 import pandas as pd
-from perceptlab.analysis.anova._adjust import ADJUSTMENTS, adjust_family
+from perceptlab.analysis.anova._adjust import adjust_family
 from perceptlab.analysis.anova._cells import CellMatrix, as_list, build_cells
-from perceptlab.analysis.anova._errors import ERROR_MODELS, error_model
+from perceptlab.analysis.anova._errors import comparison_error, error_model
+from perceptlab.analysis.options import ADJUSTMENTS, Adjustment, ErrorModel, PosthocModel
 
 POSTHOC_COLUMNS = [
     "effect",
@@ -113,16 +114,19 @@ def families(grid: list[tuple], factors: list[str], simple) -> list[tuple[str, s
     return out
 
 
-def _emm_basis(cells: CellMatrix, factors: list[str], model: str):
+def _emm_basis(cells: CellMatrix, factors: list[str], covariance: str):
     """EMM weights, group means and sizes, and the error model of the comparisons."""
     a, b, grid = emm_weights(factors, cells)
     means, n, sspe, df_res = group_stats(cells)
-    return a, b, grid, means, n, error_model(cells, model, sspe, df_res)
+    return a, b, grid, means, n, error_model(cells, covariance, sspe, df_res)
 
 
-def contrast_stats(cells: CellMatrix, factors: list[str], weights: np.ndarray, model: str):
-    """Estimate, SE and df of contrasts ``weights`` (m x k) of the effect's k EMMs."""
-    a, b, _grid, means, n, errors = _emm_basis(cells, factors, model)
+def contrast_stats(
+    cells: CellMatrix, factors: list[str], weights: np.ndarray, covariance: str
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Estimate, SE and df of contrasts ``weights`` (m x k) of the effect's k EMMs, under
+    the covariance model ``covariance`` (one of ``_errors.ERROR_MODELS``)."""
+    a, b, _grid, means, n, errors = _emm_basis(cells, factors, covariance)
     lmat = np.einsum("mk,kg,kc->mgc", weights, a, b)  # each contrast on the group x cell means
     est = np.einsum("mgc,gc->m", lmat, means)
     var, df = errors.variance_df(lmat, n)
@@ -140,10 +144,11 @@ def pairwise(
     within=None,
     between=None,
     effect=None,
-    adjust: str = "bonferroni",
+    adjust: Adjustment = "bonferroni",
     simple=False,
     alpha: float = 0.05,
-    model: str = "multivariate",
+    model: PosthocModel | None = None,
+    error: ErrorModel = "separate",
 ) -> pd.DataFrame:
     """Pairwise comparisons of the estimated marginal means of one effect.
 
@@ -163,15 +168,21 @@ def pairwise(
         family is adjusted separately, as emmeans' ``pairs(emmeans(fit, ~A | B))``.
     alpha : float
         1 - confidence level of the (family-wise adjusted) intervals.
-    model : {"multivariate", "univariate", "pooled"}
-        The error model of every comparison, whatever ``adjust`` is (see Notes).
+    model : {"multivariate", "univariate"}, optional
+        The error model of every comparison, whatever ``adjust`` is (see Notes); default
+        multivariate, or univariate under the pooled error. As :func:`~.result.analyze`'s
+        ``model`` (whose ``"mixed"`` is :func:`~.mixed.model.mixed_pairwise`).
+    error : {"separate", "pooled"}
+        ``"pooled"``: the univariate model with the one pooled within error (see Notes).
+        ``model="pooled"`` is the deprecated spelling of ``error="pooled"`` (it warns).
 
     Returns
     -------
     pandas.DataFrame
         effect (compared factor(s), joined by ":"), by (levels held fixed, for simple
         effects), contrast ("a1 - a2"; interaction cells as "a1 b1 - a2 b2"), estimate,
-        se, df, t, p (unadjusted), p_adj, adjust, model, ci_low, ci_high.
+        se, df, t, p (unadjusted), p_adj, adjust, model (multivariate, univariate, or
+        pooled for the univariate model under the pooled error), ci_low, ci_high.
 
     Notes
     -----
@@ -188,8 +199,8 @@ def pairwise(
       assumed within each); a contrast spanning strata, such as between groups at one
       within level, combines their errors with Satterthwaite's df. emmeans with
       ``model = "univariate"``.
-    * ``pooled``: the strata of ``aov(y ~ ... + Error(participant))``: the between
-      stratum and one within stratum pooling every within effect's error.
+    * ``error="pooled"`` (univariate): the strata of ``aov(y ~ ... + Error(participant))``:
+      the between stratum and one within stratum pooling every within effect's error.
 
     Tukey's p is P(q_{k,df} > |t| sqrt 2) with k the number of means in the family and each
     contrast's own df; for unequal n or unequal variances this is Tukey-Kramer.
@@ -212,31 +223,37 @@ def pairwise(
     >>> pairwise(df, within="A", effect="A")["contrast"].tolist()
     ['a1 - a2', 'a1 - a3', 'a2 - a3']
     """
-    check_options(adjust, model)
+    covariance = check_options(adjust, model, error, stacklevel=4)
     if effect is None:
         raise ValueError("`effect` is required, e.g. 'A' or 'A:B'")
     cells = build_cells(data, dv, subject, within, between)
-    return pairwise_cells(cells, effect, adjust, simple, alpha, model)
+    return _pairwise(cells, effect, adjust, simple, alpha, covariance)
 
 
-def check_options(adjust: str, model: str) -> None:
-    """Raise ValueError naming the allowed values of an unknown ``adjust`` or ``model``."""
+def check_options(adjust: str, model: str | None, error: str, stacklevel: int = 3) -> str:
+    """Raise ValueError naming the allowed values of an unknown ``adjust``, ``model`` or
+    ``error``; return the covariance model of the comparisons (``_errors.comparison_error``)."""
     if adjust not in ADJUSTMENTS:
         raise ValueError(f"`adjust` must be one of {ADJUSTMENTS}, not {adjust!r}")
-    if model not in ERROR_MODELS:
-        raise ValueError(f"`model` must be one of {ERROR_MODELS}, not {model!r}")
+    return comparison_error(model, error, stacklevel + 1)
 
 
 def pairwise_cells(
     cells: CellMatrix,
     effect,
-    adjust: str = "bonferroni",
+    adjust: Adjustment = "bonferroni",
     simple=False,
     alpha: float = 0.05,
-    model: str = "multivariate",
+    model: PosthocModel | None = None,
+    error: ErrorModel = "separate",
 ) -> pd.DataFrame:
     """:func:`pairwise` on an already validated
     :class:`~perceptlab.analysis.anova._cells.CellMatrix`."""
+    covariance = check_options(adjust, model, error, stacklevel=4)
+    return _pairwise(cells, effect, adjust, simple, alpha, covariance)
+
+
+def _pairwise(cells: CellMatrix, effect, adjust: str, simple, alpha: float, covariance: str):
     factors = parse_effect(effect, cells)
     grid = cell_grid(factors, {**cells.within_levels, **cells.between_levels})
     rows = []
@@ -245,7 +262,7 @@ def pairwise_cells(
         weights = np.zeros((len(fam), len(grid)))
         weights[np.arange(len(fam)), i] = 1.0
         weights[np.arange(len(fam)), j] = -1.0
-        diff, se, df = contrast_stats(cells, factors, weights, model)
+        diff, se, df = contrast_stats(cells, factors, weights, covariance)
         with np.errstate(divide="ignore", invalid="ignore"):
             t = diff / se
         k = len(set(i) | set(j))
@@ -266,7 +283,7 @@ def pairwise_cells(
                     p[r],
                     p_adj[r],
                     adjust,
-                    model,
+                    covariance,
                     diff[r] - crit[r] * se[r],
                     diff[r] + crit[r] * se[r],
                 ]

@@ -16,6 +16,7 @@ from perceptlab.analysis.anova._multivariate import (
     mauchly,
     multivariate_tests,
 )
+from perceptlab.analysis.options import ERRORS
 
 ANOVA_COLUMNS = [
     "effect",
@@ -101,9 +102,6 @@ def fit_strata(cells: CellMatrix) -> list[Stratum]:
         for bterm, idx, hyp in zip([(), *bterms], cols, hyps, strict=True):
             out.append(Stratum(bterm, wterm, m.T @ hyp @ m, sspe, len(idx), df_res))
     return out
-
-
-ERRORS = ("separate", "pooled")
 
 
 def pooled_error(strata: list[Stratum]) -> tuple[float, int]:

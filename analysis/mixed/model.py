@@ -18,11 +18,12 @@ from perceptlab.analysis.anova._cells import as_list, factorize, terms
 from perceptlab.analysis.anova.posthoc import POSTHOC_COLUMNS, cell_grid, families
 from perceptlab.analysis.mixed._kenward_roger import KenwardRoger
 from perceptlab.analysis.mixed._lmm import LinearMixedModel, Satterthwaite, Term, lower_indices
+from perceptlab.analysis.mixed.random_spec import parse_random
+from perceptlab.analysis.options import DDF_METHODS
 from scipy import stats
 from threadpoolctl import threadpool_limits
 
 TEST_COLUMNS = ["effect", "df1", "df2", "F", "p"]
-DDF_METHODS = ("satterthwaite", "kenward-roger")
 FIXED_COLUMNS = ["term", "estimate", "se", "df", "t", "p"]
 
 
@@ -49,26 +50,6 @@ class MixedResult:
     n_obs: int
     dropped: list[dict] = field(default_factory=list)
     fit: object = None  # the fitted _MixedFit, for contrasts
-
-
-def parse_random(spec) -> list[tuple[str, list[str]]]:
-    """``["participant", "head | participant", "stimulus"]`` -> [(group, slope factors)].
-
-    A bare name is a random intercept, ``"A + B | g"`` adds random slopes of A and B (their
-    sum-to-zero columns) for each level of g, correlated with the intercept, as lme4's
-    ``(1 + A + B | g)``.
-    """
-    out = []
-    for item in as_list(spec, "random"):
-        if "|" in item:
-            left, group = (part.strip() for part in item.split("|", 1))
-            slopes = [s.strip() for s in left.replace("1 +", "").split("+") if s.strip()]
-        else:
-            group, slopes = item.strip(), []
-        if not group:
-            raise ValueError(f"random term {item!r} names no grouping column")
-        out.append((group, slopes))
-    return out
 
 
 def _coded(codes: np.ndarray, k: int) -> np.ndarray:
@@ -151,7 +132,8 @@ def mixed_model(
     random : str or list of str, optional
         Random terms (default: ``[subject]``): a column name for a random intercept, e.g.
         ``["participant", "stimulus"]`` for crossed intercepts, or ``"A | participant"``
-        for a random slope of within factor A (see :func:`parse_random`).
+        for a random slope of within factor A (see
+        :func:`~perceptlab.analysis.mixed.random_spec.parse_random`).
     reml : bool
         Restricted maximum likelihood (default, as lmer) or maximum likelihood.
     ddf : {"satterthwaite", "kenward-roger"}

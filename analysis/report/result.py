@@ -8,10 +8,22 @@ from collections.abc import Callable
 import numpy as np
 import pandas as pd
 from perceptlab.analysis.anova._cells import as_list, build_cells
+from perceptlab.analysis.anova._errors import comparison_error, pooled_refusal
 from perceptlab.analysis.anova.descriptives import describe_cells
-from perceptlab.analysis.anova.planned import CONTRAST_ADJUSTMENTS, contrasts_cells
-from perceptlab.analysis.anova.posthoc import ADJUSTMENTS, pairwise_cells
+from perceptlab.analysis.anova.planned import contrasts_cells
+from perceptlab.analysis.anova.posthoc import pairwise_cells
 from perceptlab.analysis.anova.repeated_measures import _analyse
+from perceptlab.analysis.options import (
+    ADJUSTMENTS,
+    CONTRAST_ADJUSTMENTS,
+    ERRORS,
+    MODELS,
+    Adjustment,
+    ContrastAdjustment,
+    DdfMethod,
+    ErrorModel,
+    Model,
+)
 
 ANOVA_KEYS = [
     "effect",
@@ -81,10 +93,6 @@ def _exclusions(design_excluded: list[dict], report) -> list[dict]:
     return [{k: _plain(v) for k, v in e.items()} for e in extra] + out
 
 
-MODELS = ("multivariate", "univariate", "mixed")
-ERRORS = ("separate", "pooled")
-
-
 def posthoc_model(model: str | None, error: str) -> str:
     """The error model of the post hocs: ``model``, or "pooled" under the pooled error.
 
@@ -93,16 +101,13 @@ def posthoc_model(model: str | None, error: str) -> str:
     """
     if model not in (None, *MODELS):
         raise ValueError(f"`model` must be one of {MODELS}, not {model!r}")
+    if model != "mixed":
+        return comparison_error(model, error)
     if error not in ERRORS:
         raise ValueError(f"`error` must be one of {ERRORS}, not {error!r}")
     if error == "pooled":
-        if model not in (None, "univariate"):
-            raise ValueError(
-                f"the pooled error is a univariate model: it cannot be combined with "
-                f"model {model!r} (leave the model out or say 'univariate')"
-            )
-        return "pooled"
-    return model or "multivariate"
+        raise pooled_refusal(model)
+    return model
 
 
 def dropped_rows(data: pd.DataFrame, dv: str) -> list[dict]:
@@ -135,17 +140,17 @@ def analyze(
     within=None,
     between=None,
     posthoc=None,
-    adjust: str = "bonferroni",
+    adjust: Adjustment = "bonferroni",
     simple=False,
     observed=None,
     exclusions_report=None,
     progress: Callable[[str], None] | None = None,
-    model: str | None = None,
-    error: str = "separate",
+    model: Model | None = None,
+    error: ErrorModel = "separate",
     random=None,
     contrasts=None,
-    contrast_adjust: str = "none",
-    ddf: str = "satterthwaite",
+    contrast_adjust: ContrastAdjustment = "none",
+    ddf: DdfMethod = "satterthwaite",
 ) -> dict:
     """Run the ANOVA (or mixed model), post-hoc tests and descriptives; return the JSON contract.
 
@@ -248,11 +253,11 @@ def analyze(
         for effect in effects:
             say(f"post hoc: {effect} ({adjust}, {ph_model} error)")
             part = simple if ":" in effect else False
-            post.append(pairwise_cells(cells, effect, adjust, part, 0.05, ph_model))
+            post.append(pairwise_cells(cells, effect, adjust, part, 0.05, model, error))
         con = []
         for spec in planned:
             say(f"planned contrast: {spec} ({contrast_adjust}, {ph_model} error)")
-            con.append(contrasts_cells(cells, spec, contrast_adjust, 0.05, ph_model))
+            con.append(contrasts_cells(cells, spec, contrast_adjust, 0.05, model, error))
     say("descriptives")
     desc = describe_cells(cells, "all")
     return {

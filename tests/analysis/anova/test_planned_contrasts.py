@@ -56,8 +56,11 @@ def test_contrasts_match_emmeans(case):
     if model == "mixed":
         mine = mixed_contrasts(mixed_fit(name), case["spec"], adjust)
     else:
+        options = (
+            {"model": "univariate", "error": "pooled"} if model == "pooled" else {"model": model}
+        )
         mine = planned_contrasts(
-            frame(name), *args(name), contrast=case["spec"], adjust=adjust, model=model
+            frame(name), *args(name), contrast=case["spec"], adjust=adjust, **options
         )
     ref = pd.DataFrame(case["rows"])
     assert len(mine) == len(ref) and set(mine.model) == {model}

@@ -7,6 +7,7 @@ import pandas as pd
 import pingouin as pg
 import pytest
 from helpers.paths import TESTS
+from perceptlab.analysis.anova.planned import planned_contrasts
 from perceptlab.analysis.anova.posthoc import pairwise
 from scipy import stats
 
@@ -38,6 +39,29 @@ def _r_families():
             yield pytest.param(
                 name, spec, adjust, model, rows, id=f"{name}-{spec}-{adjust}-{model}"
             )
+
+
+def error_options(model: str) -> dict:
+    """pairwise's keywords for a fixture's model ("pooled": the univariate model under the
+    pooled error, as the results name it)."""
+    return {"model": "univariate", "error": "pooled"} if model == "pooled" else {"model": model}
+
+
+def test_pooled_model_is_the_deprecated_spelling_of_the_pooled_error():
+    data = pd.read_csv(FIXTURES / "smile61.csv")
+    args = ("response", "participant", ["smile", "head"], [], "smile:head", "holm")
+    pooled = pairwise(data, *args, error="pooled")
+    assert pooled.equals(pairwise(data, *args, model="univariate", error="pooled"))
+    with pytest.warns(DeprecationWarning, match=r"write model='univariate', error='pooled'"):
+        old = pairwise(data, *args, model="pooled")
+    assert old.equals(pooled) and set(old["model"]) == {"pooled"}
+    with pytest.warns(DeprecationWarning, match="error='pooled'"):
+        old = planned_contrasts(data, *args[:4], contrast="smile=poly", model="pooled")
+    assert old.equals(planned_contrasts(data, *args[:4], contrast="smile=poly", error="pooled"))
+    with pytest.raises(ValueError, match="pooled error is a univariate model"):
+        pairwise(data, *args, model="multivariate", error="pooled")
+    with pytest.raises(ValueError, match="`model` must be one of"):
+        pairwise(data, *args, model="mixed")
 
 
 def side(text):
@@ -80,12 +104,13 @@ def test_pairs_match_emmeans(name, spec, adjust, model, ref):
     # aov(y ~ ... + Error(id)) of the cell means for "pooled" (tests/r/make_fixtures.R)
     data = pd.read_csv(FIXTURES / f"{name}.csv")
     dv, subject, within, between = DESIGNS[name]
+    options = error_options(model)
     if "|" in spec:
         target, by = spec.split("|")
         effect = f"{target}:{by}"
-        mine = pairwise(data, dv, subject, within, between, effect, adjust, target, model=model)
+        mine = pairwise(data, dv, subject, within, between, effect, adjust, target, **options)
     else:
-        mine = pairwise(data, dv, subject, within, between, spec, adjust, model=model)
+        mine = pairwise(data, dv, subject, within, between, spec, adjust, **options)
     assert set(mine["model"]) == {model}
     assert len(mine) == len(ref)
     expected = aligned(mine, ref)

@@ -166,3 +166,40 @@ def test_random_terms_parse_and_bad_names_are_refused():
         mixed_model(data, within="smile", random=["speed | participant"])
     with pytest.raises(ValueError, match="factor 'B'"):
         mixed_model(data, within=["smile", "B"])
+
+
+@pytest.mark.parametrize(
+    "spelling",
+    ["1+head|participant", "1 + head | participant", "head|participant", " head | participant "],
+)
+def test_a_random_slope_reads_the_same_with_or_without_spaces(spelling):
+    # "1+head|participant" once read as a slope named "1+head": the "1 +" was cut only with spaces
+    assert parse_random([spelling]) == [("participant", ["head"])]
+    assert parse_random("1 + head + smile | participant") == [("participant", ["head", "smile"])]
+    rng = np.random.default_rng(5)
+    data = pd.DataFrame(
+        [
+            (p, h, t, rng.normal() + p % 3 + (h == "yes") * (1 + p % 2))
+            for p in range(10)
+            for h in ["no", "yes"]
+            for t in range(3)
+        ],
+        columns=["participant", "head", "trial", "response"],
+    )
+    spaced = mixed_model(data, within="head", random=["1 + head | participant"])
+    packed = mixed_model(data, within="head", random=[spelling])
+    pd.testing.assert_frame_equal(packed.tests, spaced.tests)
+    pd.testing.assert_frame_equal(packed.variance, spaced.variance)
+    assert "head1" in set(spaced.variance["var1"])  # the slope's variance: a slope was fitted
+
+
+def test_random_terms_refuse_what_they_cannot_mean():
+    for bad, message in [
+        ("0 + head | participant", "without its intercept"),
+        ("head + head | participant", "a slope twice"),
+        ("head | ", "names no grouping column"),
+        ("head + | participant", "is not a factor name"),
+        ("a | b | c", "more than one"),
+    ]:
+        with pytest.raises(ValueError, match=message):
+            parse_random([bad])
