@@ -13,11 +13,43 @@ from pathlib import Path
 import pytest
 from helpers.browser import CHROMIUM, FLAGS
 from helpers.clips import build_design_clips
-from helpers.paths import DESIGNS, EXPERIMENTS
+from helpers.paths import DESIGNS, EXPERIMENTS, TESTS
 from helpers.postgres import POSTGRES_URL, fresh_postgres, postgres_reason
 from helpers.servers import LiveServer
 from perceptlab.server.config import Settings
 from perceptlab.server.store.migrate import upgrade
+
+# The markers (registered in pyproject.toml) that a test gets from what it uses; the ones its
+# fixtures cannot tell (a server or a command started in the test itself) its module sets.
+BROWSER_FIXTURES = {"browser", "page"}  # Debian's Chromium
+SERVER_FIXTURES = {"live_server", "postgres_or_sqlite_server"}  # `perceptlab serve` processes
+WEB = TESTS / "web"  # the page in Chromium, every test
+
+
+@pytest.hookimpl(tryfirst=True)  # before `-m` deselects by these markers
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    for item in items:
+        fixtures = set(getattr(item, "fixturenames", ()))
+        if fixtures & BROWSER_FIXTURES or item.path.is_relative_to(WEB):
+            item.add_marker(pytest.mark.browser)
+        if "postgres_server" in fixtures or _on_postgresql(item):
+            item.add_marker(pytest.mark.postgres)
+        if fixtures & SERVER_FIXTURES:
+            item.add_marker(pytest.mark.slow)
+
+
+def _on_postgresql(item: pytest.Item) -> bool:
+    """Whether a fixture of the test is in its "postgresql" case (database_url's, or any other
+    fixture parametrised over the kinds of database)."""
+    callspec = getattr(item, "callspec", None)
+    if callspec is None:
+        return False
+    fixtures = item._fixtureinfo.name2fixturedefs
+    params = callspec.params.items()
+    return any(
+        name in fixtures and isinstance(value, str) and value == "postgresql"
+        for name, value in params
+    )
 
 
 @pytest.fixture(scope="session")

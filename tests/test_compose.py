@@ -8,6 +8,8 @@ from pathlib import Path
 
 import pytest
 
+pytestmark = pytest.mark.slow  # docker-compose checks the compose file
+
 ROOT = Path(__file__).resolve().parent.parent
 
 

@@ -17,11 +17,14 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import httpx
+import pytest
 from helpers.paths import ROOT
 from helpers.servers import free_port
 from perceptlab.server.store.db import make_engine, make_sessionmaker
 from perceptlab.server.store.models import Participant
 from sqlalchemy import select
+
+pytestmark = pytest.mark.slow  # `perceptlab serve` with four workers in a subprocess
 
 ADMIN_TOKEN = "deployment-admin-token-0123456789"
 

@@ -25,6 +25,8 @@ import pytest
 from helpers.paths import ROOT
 from helpers.servers import free_port
 
+pytestmark = pytest.mark.slow  # builds the wheel and installs it in a new virtual environment
+
 
 def _run(*command: str | Path, cwd: Path, env: dict[str, str] | None = None) -> str:
     done = subprocess.run(

@@ -55,6 +55,7 @@ def renderer():
         yield pool
 
 
+@pytest.mark.slow
 def test_on_demand_clips_are_the_bytes_the_offline_build_writes(tmp_path, renderer):
     (tmp_path / "design.yaml").write_text(DESIGN)
     built = subprocess.run(

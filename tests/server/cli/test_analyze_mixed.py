@@ -11,6 +11,8 @@ import pandas as pd
 import pytest
 from helpers.paths import ROOT
 
+pytestmark = pytest.mark.slow  # each test runs `perceptlab analyze` in a subprocess
+
 FIXTURES = ROOT / "tests" / "fixtures" / "analysis"
 MIXED = json.loads((FIXTURES / "mixed.json").read_text())
 CONTRASTS = json.loads((FIXTURES / "contrasts.json").read_text())

@@ -11,7 +11,10 @@ from pathlib import Path
 
 import imageio_ffmpeg
 import numpy as np
+import pytest
 from helpers.paths import ROOT
+
+pytestmark = pytest.mark.slow  # each test runs `perceptlab` in a subprocess
 
 THESIS = [
     "blink-closure",

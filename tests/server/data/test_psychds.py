@@ -24,6 +24,8 @@ from helpers.paths import ROOT
 from helpers.psychds import psychds_problems
 from helpers.taking_part import app_client, backdate
 
+pytestmark = pytest.mark.slow  # the dataset is exported by `perceptlab export` in a subprocess
+
 DESIGN = """\
 slug: psychds-test
 title: Psych-DS export test

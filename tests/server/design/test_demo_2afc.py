@@ -8,9 +8,12 @@ from __future__ import annotations
 import subprocess
 import sys
 
+import pytest
 from helpers.paths import ROOT
 from perceptlab.server.design.adaptive import alternative_make, grid_clips
 from perceptlab.server.design.loading import load_design
+
+pytestmark = pytest.mark.slow  # each test runs `perceptlab` in a subprocess
 
 DEMO = ROOT / "experiments" / "blink-duration-2afc.yaml"
 

@@ -230,6 +230,7 @@ def test_rating_designs_keep_their_trials_plain():
     assert set(trial.to_dict()) == {"index", "block", "stimulus", "levels", "practice", "catch"}
 
 
+@pytest.mark.slow
 def test_the_2afc_example_validates_and_asks_every_two_profiles_in_40_trials():
     path = ROOT / "experiments" / "blink-profiles-2afc.yaml"
     result = subprocess.run(

@@ -11,12 +11,15 @@ import asyncio
 import threading
 import time
 
+import pytest
 from helpers.load import check_database, stored_count
 from helpers.servers import LoggedServer
 from perceptlab.server.planning.bots import simulate
 from perceptlab.server.store.db import make_engine
 from sqlalchemy import text
 from sqlalchemy.engine import Engine
+
+pytestmark = pytest.mark.slow  # `perceptlab serve` in a subprocess, killed and restarted
 
 PARTICIPANTS, CONCURRENCY, TRIALS = 30, 15, 48
 SLUG = "load-48"

@@ -13,12 +13,15 @@ import threading
 import time
 from collections import Counter
 
+import pytest
 from helpers.load import check_database, stored_count
 from helpers.servers import LoggedServer, Nginx
 from perceptlab.server.planning.bots import simulate
 from perceptlab.server.store.db import make_engine
 from perceptlab.server.store.models import Participant
 from sqlalchemy import select
+
+pytestmark = pytest.mark.slow  # two `perceptlab serve` processes behind nginx
 
 PARTICIPANTS, CONCURRENCY, TRIALS = 60, 20, 4
 SLUG = "instances-test"

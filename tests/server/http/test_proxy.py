@@ -13,6 +13,8 @@ from perceptlab.server.store.db import make_engine, make_sessionmaker
 from perceptlab.server.store.models import Participant
 from sqlalchemy import select
 
+pytestmark = pytest.mark.slow  # `perceptlab serve` in a subprocess behind nginx
+
 
 @pytest.fixture
 def proxied(sqlite_url, experiments_dir, tmp_path):

@@ -131,6 +131,7 @@ def test_a_removed_catch_trial_leaves_the_dashboard_up(database_url, experiments
         assert "Traceback" not in report.text
 
 
+@pytest.mark.slow
 def test_the_database_going_away_gives_json_503s(database_url, experiments_dir) -> None:
     if not database_url.startswith("postgresql"):
         pytest.skip("SQLite cannot be taken away from a running server; PostgreSQL can")

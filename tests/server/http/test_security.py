@@ -113,6 +113,7 @@ TRAVERSALS = [
 ]
 
 
+@pytest.mark.slow
 def test_clip_paths_outside_the_clip_folder_are_refused(secure_server, experiments_dir):
     status, body = raw_get(secure_server, demo_clip(experiments_dir)[1])
     assert status == 200 and len(body) > 1000  # the real clip is served
@@ -122,6 +123,7 @@ def test_clip_paths_outside_the_clip_folder_are_refused(secure_server, experimen
         assert b"root:" not in body and b"slug:" not in body, path
 
 
+@pytest.mark.slow
 def test_clips_answer_range_requests_with_206_and_cache_headers(secure_server, experiments_dir):
     clip, path = demo_clip(experiments_dir)
     data = clip.read_bytes()
@@ -226,6 +228,7 @@ def test_the_bucket_refills_at_the_configured_rate(database_url):
         assert take_start(session, "b", 60, 2, now=1.01) == 0.0
 
 
+@pytest.mark.slow
 def test_no_participant_token_reaches_the_servers_log(secure_server):
     summary = asyncio.run(simulate(secure_server.url, "demo", 2, 2, seed=3, keep_records=True))
     assert summary["completed"] == 2, summary
@@ -244,6 +247,7 @@ def test_no_participant_token_reaches_the_servers_log(secure_server):
 CHROMIUM = Path("/usr/bin/chromium")
 
 
+@pytest.mark.slow
 def test_the_policy_lets_a_session_run_in_chromium(secure_server):
     """The CSP blocks nothing the pages need: consent, a clip from a blob: URL, an answer."""
     if not CHROMIUM.exists():

@@ -158,6 +158,7 @@ def test_clip_durations_come_from_the_files_when_there_is_no_manifest(experiment
         plan.estimate_minutes(loaded)
 
 
+@pytest.mark.slow
 def test_a_missing_or_refused_token_is_a_clear_error(fake, capsys, monkeypatch):
     env = {key: value for key, value in os.environ.items() if not key.startswith("PROLIFIC_")}
     command = [sys.executable, "-m", "perceptlab", "prolific", "submissions", "abc123"]

@@ -292,6 +292,7 @@ def stimuli_build(design: Path) -> None:
     subprocess.run(command, check=True, cwd=ROOT, capture_output=True, text=True)
 
 
+@pytest.mark.slow
 def test_with_rendering_off_the_grid_built_offline_serves_the_same_clips(database_url, tmp_path):
     on, off = site(tmp_path / "on", two_staircases()), site(tmp_path / "off", two_staircases())
     with app_client(database_url, off, render_workers=0) as client:
@@ -477,6 +478,7 @@ def test_clips_not_ready_are_answered_retry_and_the_start_resumed(
         assert session.scalar(select(func.count()).select_from(Participant)) == 2
 
 
+@pytest.mark.slow
 def test_simulated_participants_run_adaptive_sessions_to_their_end(sqlite_url, tmp_path):
     folder = site(tmp_path, two_staircases())
     server = LiveServer(

@@ -9,6 +9,7 @@ import os
 import subprocess
 import sys
 
+import pytest
 from helpers.paths import ROOT
 from helpers.taking_part import answer_all, app_client, finish, participant, started
 from perceptlab.server.data.export import export_rows
@@ -44,6 +45,7 @@ def perceptlab(*args: str, database_url: str, experiments=None) -> subprocess.Co
     )
 
 
+@pytest.mark.slow
 def test_pilot_sessions_are_absent_from_exports_and_analyses_by_default(
     database_url, experiments_dir
 ):
@@ -120,6 +122,7 @@ def test_pilot_sessions_take_no_place_in_the_cells(database_url, experiments_dir
         assert sum(cell.in_progress for cell in figures.cells) == 1
 
 
+@pytest.mark.slow
 def test_pilot_url_prints_the_link(tmp_path, experiments_dir, sqlite_url):
     done = perceptlab(
         "pilot-url",

@@ -90,6 +90,7 @@ def panel_server(sqlite_url, experiments_dir, tmp_path):
     panel.shutdown()
 
 
+@pytest.mark.slow
 def test_mturk_preview_then_a_session_inside_an_iframe_ends_with_the_form_post(
     browser,
     panel_server,

@@ -22,6 +22,8 @@ from perceptlab.server.store.models import ExperimentVersion, Preregistration
 from sqlalchemy import select
 from sqlalchemy.orm import Session
 
+pytestmark = pytest.mark.slow  # each test runs `perceptlab lock` in a subprocess
+
 TOKEN = "t0ken-for-the-lock-tests"
 DESIGN = """\
 slug: locked

@@ -91,6 +91,7 @@ def test_power_equals_the_paired_t_tests_exact_power(tmp_path):
     assert low <= table.power["head"][0] <= high, (exact, table.power)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("fmt", ["text", "json"])
 def test_the_command_prints_each_effect_and_draws_the_plot(tmp_path, fmt):
     plot = tmp_path / "power.png"
@@ -110,6 +111,7 @@ def test_the_command_prints_each_effect_and_draws_the_plot(tmp_path, fmt):
     assert plot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+@pytest.mark.slow
 def test_a_design_without_a_model_is_refused_clearly(tmp_path):
     path = tmp_path / "plain.yaml"
     text = DESIGN.split("simulate:")[0]

@@ -90,6 +90,7 @@ def _answering(database_url: str) -> int:
         engine.dispose()
 
 
+@pytest.mark.slow
 def test_resumed_bots_rate_on_their_own_version_after_an_edit(
     sqlite_url, experiments_dir, tmp_path
 ):

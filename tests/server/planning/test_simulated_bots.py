@@ -23,6 +23,8 @@ from perceptlab.server.catalog.clips import mp4_seconds
 from perceptlab.server.planning.bots import simulate
 from scipy.stats import norm
 
+pytestmark = pytest.mark.slow  # bots on `perceptlab serve` in a subprocess
+
 TOKEN = "bots-test-admin-token-0123456789"
 MEANS = {"model": 5.0, "linear": 4.0, "ease": 3.0}  # declared: intercept 4, offsets +1, 0, -1
 PARTICIPANT_SD, RESIDUAL_SD = 0.3, 0.8

@@ -144,6 +144,7 @@ def test_twenty_observers_give_pooled_thresholds_covering_the_declared_ones():
     assert pooled.loc["model", "threshold"] < pooled.loc["SL", "threshold"]
 
 
+@pytest.mark.slow
 def test_twenty_bots_through_the_server_give_the_declared_thresholds(tmp_path, sqlite_url):
     """The demo (its clips small, rendered on demand) taken by 20 bots through the HTTP API;
     `perceptlab analyze` of the stored answers gives pooled thresholds near the declared ones.
@@ -208,6 +209,7 @@ simulate: {worths: {profile: {model: 4, SL: 2, AL: 1}}}
 """
 
 
+@pytest.mark.slow
 def test_bots_choosing_by_worths_give_their_bradley_terry_scale(tmp_path, sqlite_url):
     """20 bots on fixed pairs (3 levels x 2 stimuli, both orders: 12 trials each) choose by
     the declared worths; the report's Bradley-Terry scale values of the compared factor's

@@ -7,7 +7,10 @@ import re
 import uuid
 
 import httpx
+import pytest
 from helpers.servers import LiveServer, Nginx
+
+pytestmark = pytest.mark.slow  # two `perceptlab serve` processes behind nginx
 
 TOKEN = "t0ken-for-the-instances-dashboard"
 

@@ -11,6 +11,7 @@ import subprocess
 import sys
 import uuid
 
+import pytest
 from helpers.paths import ROOT
 from helpers.taking_part import app_client, begin, participant, started
 from perceptlab.server.review.exclusions import screened_data
@@ -187,6 +188,7 @@ def rows_recruiting(client) -> str:
     return client.get("/admin/e/demo/participants", headers=BEARER).json()["recruiting"]
 
 
+@pytest.mark.slow
 def test_recruiting_from_the_command_line(database_url, experiments_dir):
     with app_client(database_url, experiments_dir) as client:
         started(client, "demo")  # the experiment is recorded once served

@@ -355,6 +355,7 @@ def test_render_key_is_checked_and_schematic_stays_the_default(tmp_path: Path) -
     assert same[0].make["render"] == "schematic"  # a stimulus's own choice wins
 
 
+@pytest.mark.slow
 def test_cli_build_render_mesh_switches_a_design_without_editing_its_rows(tmp_path: Path) -> None:
     (tmp_path / "m.csv").write_text(
         "id,file,kind,make.model,make.profile,make.duration_frames,make.character,"

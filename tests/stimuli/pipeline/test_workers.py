@@ -91,6 +91,7 @@ def test_a_failing_clip_names_its_stimulus_and_the_others_still_build(tmp_path, 
         build_clips(bad, tmp_path / "v", width=32, height=24, progress=False, jobs=2)
 
 
+@pytest.mark.slow
 def test_a_worker_that_dies_fails_its_clip_and_the_build_ends(tmp_path: Path) -> None:
     """A worker killed mid-clip (as by the kernel's out-of-memory killer): the build names that
     clip and its exit signal, builds the others and returns instead of waiting forever."""
