@@ -40,6 +40,12 @@ FEATURE_MAY_USE = {
     "perceptlab.analysis",
     "perceptlab.stimuli",
 }
+# The analysis's modules that import no numpy, pandas or scipy (tests/analysis/test_public_api.py)
+PURE_ANALYSIS = {
+    "perceptlab.analysis.options",
+    "perceptlab.analysis.anova.contrast_spec",
+    "perceptlab.analysis.mixed.random_spec",
+}
 ALLOWED = {
     "perceptlab.analysis": set(),
     "perceptlab.stimuli": set(),
@@ -47,7 +53,12 @@ ALLOWED = {
     "perceptlab.server.config": set(),
     "perceptlab.server.messages": set(),  # the participant's texts: a design names its language
     "perceptlab.server.schemas": {"perceptlab.server.refusal"},  # the API's shapes
-    "perceptlab.server.design": {"perceptlab.server.refusal", "perceptlab.server.messages"},
+    # the design reads its `analysis:` options with the analysis's own pure-Python modules
+    "perceptlab.server.design": {
+        "perceptlab.server.refusal",
+        "perceptlab.server.messages",
+        *PURE_ANALYSIS,
+    },
     "perceptlab.server.store": BASE,
     **{feature: FEATURE_MAY_USE for feature in FEATURES},
     "perceptlab.migrations": {"perceptlab.server.config", "perceptlab.server.store"},

@@ -7,9 +7,12 @@ Each check returns `(loc, message)` pairs; `loc` is the path of the offending va
 from __future__ import annotations
 
 import itertools
+import math
 from collections import Counter
 from pathlib import Path
 
+from perceptlab.analysis.anova.contrast_spec import parse_contrast
+from perceptlab.analysis.mixed.random_spec import parse_random
 from perceptlab.server.design.pair_checks import check_pairs
 from perceptlab.server.design.schema import Design, Stimulus
 from perceptlab.server.design.simulate_checks import check_simulate
@@ -169,6 +172,72 @@ def _check_analysis(design: Design) -> Found:
         else:
             continue
         found.append((("analysis", "simple", index), message))
+    return found + _check_contrasts(design) + _check_random(design)
+
+
+def _analysed_levels(design: Design) -> dict[str, list[str]]:
+    """The levels the analysis will see of each factor it names: those the stimuli use (all
+    the declared ones where no stimulus names the factor)."""
+    assert design.analysis is not None
+    used = {level for stimulus in design.stimuli for level in stimulus.levels.items()}
+    return {
+        factor.name: [level for level in factor.levels if (factor.name, level) in used]
+        or list(factor.levels)
+        for factor in design.factors
+        if factor.name in (*design.analysis.within, *design.analysis.between)
+    }
+
+
+def _not_analysed(design: Design, name: str) -> str:
+    if design.factor(name) is None:
+        return f"no factor named '{name}'"
+    return f"'{name}' is not one of the analysis's factors (within, between)"
+
+
+def _check_contrasts(design: Design) -> Found:
+    """Each planned contrast names factors of the analysis, with one weight per cell."""
+    assert design.analysis is not None
+    levels = _analysed_levels(design)
+    found: Found = []
+    for index, text in enumerate(design.analysis.contrasts):
+        spec = parse_contrast(text)  # the schema has parsed it already
+        where, say = ("analysis", "contrasts", index), f"analysis.contrasts: '{text}'"
+        unknown = [name for name in spec.effect + spec.by if name not in levels]
+        if unknown:
+            found.append((where, f"{say}: {_not_analysed(design, unknown[0])}"))
+            continue
+        cells = math.prod(len(levels[name]) for name in spec.effect)
+        if spec.method == "poly":
+            highest = cells - 1 if spec.degree is None else spec.degree
+            if not 1 <= highest <= cells - 1:
+                message = f"a polynomial of {cells} levels has degree 1 to {cells - 1}"
+                found.append((where, f"{say}: {message}"))
+            continue
+        for name, weights in spec.weights:
+            if len(weights) != cells:
+                message = (
+                    f"'{name}' has {len(weights)} weights, not {cells} (one per level of "
+                    f"{spec.label}, in the design's order)"
+                )
+                found.append((where, f"{say}: {message}"))
+    return found
+
+
+def _check_random(design: Design) -> Found:
+    """Each random term groups by a column the data has, its slopes are analysed factors."""
+    assert design.analysis is not None
+    analysed = {*design.analysis.within, *design.analysis.between}
+    columns = ["participant", "stimulus", *(factor.name for factor in design.factors)]
+    found: Found = []
+    for index, text in enumerate(design.analysis.random):
+        where, say = ("analysis", "random", index), f"analysis.random: '{text}'"
+        [(group, slopes)] = parse_random(text)  # the schema has parsed it already
+        if group not in columns:
+            message = f"no column '{group}' to group by ({', '.join(columns)})"
+            found.append((where, f"{say}: {message}"))
+        for name in slopes:
+            if name not in analysed:
+                found.append((where, f"{say}: slope: {_not_analysed(design, name)}"))
     return found
 
 

@@ -11,10 +11,19 @@ from __future__ import annotations
 import re
 from typing import Annotated, Any, Literal
 
+from perceptlab.analysis.anova.contrast_spec import parse_contrast
+from perceptlab.analysis.mixed.random_spec import parse_random
+from perceptlab.analysis.options import (
+    Adjustment,
+    ContrastAdjustment,
+    DdfMethod,
+    ErrorModel,
+    Model,
+)
 from perceptlab.server.design.choice import Adaptive, Choice, Pairs
 from perceptlab.server.design.participation import ParticipantOptions
 from perceptlab.server.design.simulation import Simulate, SimulateModel  # noqa: F401 (re-exported)
-from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, field_validator, model_validator
 
 SLUG_PATTERN = r"^[a-z0-9][a-z0-9-]{0,62}$"
 Name = Annotated[str, Field(min_length=1, max_length=64, pattern=r"^[A-Za-z0-9_.-]+$")]
@@ -213,6 +222,22 @@ class Calibration(Strict):
     clip_width_cm: float = Field(gt=0, le=100)
 
 
+def _contrast_form(text: str) -> str:
+    parse_contrast(text)  # raises ValueError saying what is wrong
+    return text
+
+
+def _random_form(text: str) -> str:
+    parse_random(text)
+    return text
+
+
+# Written as for `perceptlab analyze --contrast` and `--random`, read by the analysis's own
+# (pure Python) parsers; checks.py matches their factors against the design's.
+Contrast = Annotated[str, Field(min_length=1, max_length=2000), AfterValidator(_contrast_form)]
+RandomTerm = Annotated[str, Field(min_length=1, max_length=200), AfterValidator(_random_form)]
+
+
 class Analysis(Strict):
     """The analysis the experimenter declares in advance (run by `perceptlab analyze SLUG` and
     the dashboard's report; `perceptlab.server.planning.analysis_plan` turns it into the call).
@@ -241,37 +266,18 @@ class Analysis(Strict):
         "of the effect's other factors (simple effects) instead of all cells pairwise; 'all' "
         "for every factor of the effect.",
     )
-    adjust: Literal["tukey", "bonferroni", "holm", "sidak", "none"] = "bonferroni"
-    model: Literal["multivariate", "univariate", "mixed"] | None = None
-    error: Literal["separate", "pooled"] = "separate"
-    random: list[Annotated[str, Field(min_length=1, max_length=200)]] = Field(default_factory=list)
-    contrasts: list[Annotated[str, Field(min_length=1, max_length=2000)]] = Field(
+    adjust: Adjustment = "bonferroni"
+    model: Model | None = None
+    error: ErrorModel = "separate"
+    random: list[RandomTerm] = Field(default_factory=list)
+    contrasts: list[Contrast] = Field(
         default_factory=list,
         description="Planned contrasts: 'duration=poly' (trends), 'duration|character=poly2', "
         "or custom weights per level in the design's order, 'profile=model vs SL:1,0,-1,0,0'.",
     )
-    contrast_adjust: Literal["none", "bonferroni", "holm", "sidak"] = "none"
-    ddf: Literal["satterthwaite", "kenward-roger"] = "satterthwaite"
+    contrast_adjust: ContrastAdjustment = "none"
+    ddf: DdfMethod = "satterthwaite"
     exclusions: Exclusions = Exclusions()
-
-    @field_validator("contrasts")
-    @classmethod
-    def _contrasts_written_form(cls, value: list[str]) -> list[str]:
-        # the form only (the design layer does not import the analysis); the analysis parses
-        # it fully (perceptlab.analysis.anova.contrast_spec) and checks factors and weight counts
-        name, num = r"[A-Za-z_]\w*", r"[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?(/\d+)?"
-        item = rf"[^:;=]+:\s*{num}(\s*,\s*{num})*"
-        form = (
-            rf"^\s*{name}(\s*:\s*{name})*(\s*\|\s*{name}(\s*,\s*{name})*)?"
-            rf"\s*=\s*(poly\d*|{item}(\s*;\s*{item})*)\s*$"
-        )
-        for text in value:
-            if not re.match(form, text):
-                raise ValueError(
-                    f"contrast {text!r} must read EFFECT=poly or EFFECT=name:w1,w2,... "
-                    "(e.g. duration=poly, 'profile=model vs SL:1,0,-1,0,0')"
-                )
-        return value
 
     @model_validator(mode="after")
     def _model_and_error(self) -> Analysis:

@@ -11,8 +11,8 @@ import numpy as np
 import pandas as pd
 import pytest
 from helpers.paths import ROOT, TESTS
-from perceptlab.analysis import cli
 from perceptlab.analysis.report.result import analyze
+from perceptlab.server.cli import analyze as cli
 from perceptlab.server.design.loading import DesignError, load_design
 from perceptlab.server.planning.analysis_plan import analysis_call
 
@@ -88,7 +88,7 @@ def _parse(argv):
     import argparse
 
     parser = argparse.ArgumentParser()
-    cli.add_arguments(parser)
+    cli.add_analyze(parser)
     return parser.parse_args(argv)
 
 
@@ -98,7 +98,7 @@ def test_a_malformed_contrast_names_file_line_and_column(tmp_path):
         load(bad, tmp_path)
     [problem] = [str(p) for p in caught.value.problems]
     assert problem.startswith(f"{tmp_path / 'dose.yaml'}:20:")
-    assert "must read EFFECT=poly or EFFECT=name:w1,w2,..." in problem
+    assert "contrast 'group=g2 - g1:-1,one': weight 'one' is not a number" in problem
     bad = DESIGN.replace("contrast_adjust: holm", "contrast_adjust: tukey")
     with pytest.raises(DesignError) as caught:
         load(bad, tmp_path)
