@@ -1,4 +1,4 @@
-"""analyze()'s JSON contract, the text and HTML renderings and analysis.cli."""
+"""analyze()'s JSON contract, the text and HTML renderings and `perceptlab analyze`."""
 
 import argparse
 import base64
@@ -10,11 +10,11 @@ import numpy as np
 import pandas as pd
 import pytest
 from helpers.paths import TESTS
-from perceptlab.analysis import cli
 from perceptlab.analysis.report import apa
 from perceptlab.analysis.report.html import to_html
 from perceptlab.analysis.report.result import analyze
 from perceptlab.analysis.report.text import headlines, to_text
+from perceptlab.server.cli import analyze as cli
 
 FIXTURES = TESTS / "fixtures" / "analysis"
 CONTRACT = {  # issue 3, "The JSON keys are a stable contract"
@@ -144,13 +144,13 @@ def test_html_report_is_self_contained(obk_result):
 
 def parse(argv):
     parser = argparse.ArgumentParser()
-    cli.add_arguments(parser)
+    cli.add_analyze(parser)
     return parser.parse_args(argv)
 
 
 def test_cli_json_to_file(tmp_path, capsys):
     out = tmp_path / "res.json"
-    code = cli.run(
+    code = cli.run_csv(
         parse(
             [
                 "--data",
@@ -187,7 +187,7 @@ def test_cli_json_to_file(tmp_path, capsys):
     ],
 )
 def test_cli_bad_names_give_one_line_error_and_code_2(argv, message, capsys):
-    code = cli.run(
+    code = cli.run_csv(
         parse(["--data", str(FIXTURES / "md_12_1.csv"), "--dv", "rt", "--subject", "id", *argv])
     )
     err = capsys.readouterr().err
@@ -196,7 +196,7 @@ def test_cli_bad_names_give_one_line_error_and_code_2(argv, message, capsys):
 
 
 def test_cli_missing_file(capsys, tmp_path):
-    assert cli.run(parse(["--data", str(tmp_path / "none.csv")])) == 2
+    assert cli.run_csv(parse(["--data", str(tmp_path / "none.csv")])) == 2
     assert "not found" in capsys.readouterr().err
 
 
@@ -227,7 +227,7 @@ def test_cli_pooled_error_gives_the_thesis_df_with_rs_f(tmp_path):
     # effect, with the F of R's summary(aov(y ~ space*time*smile*character + Error(id)))
     out = tmp_path / "res.json"
     argv = ["--data", str(FIX / "linearity57.csv"), "--within", "space,time,smile,character"]
-    code = cli.run(parse(argv + ["--error", "pooled", "--format", "json", "-o", str(out)]))
+    code = cli.run_csv(parse(argv + ["--error", "pooled", "--format", "json", "-o", str(out)]))
     assert code == 0
     res = json.loads(out.read_text())
     ref = {r["effect"]: r for r in json.loads((FIX / "linearity57.json").read_text())["pooled"]}
@@ -235,7 +235,7 @@ def test_cli_pooled_error_gives_the_thesis_df_with_rs_f(tmp_path):
     for row in res["anova"]:
         assert row["F"] == pytest.approx(ref[row["effect"]]["F"], rel=1e-6)
     # 61 x 8: F(3, 420) and F(1, 420)
-    code = cli.run(
+    code = cli.run_csv(
         parse(
             ["--data", str(FIX / "smile61.csv"), "--within", "smile,head", "--error", "pooled"]
             + ["--posthoc", "smile", "--adjust", "tukey", "--format", "json", "-o", str(out)]
@@ -271,8 +271,8 @@ def test_help_documents_the_models_and_imports_no_science_stack():
 
     code = (
         "import sys, argparse\n"
-        "from perceptlab.analysis import cli\n"
-        "p = argparse.ArgumentParser(); cli.add_arguments(p); text = p.format_help()\n"
+        "from perceptlab.server.cli import analyze as cli\n"
+        "p = argparse.ArgumentParser(); cli.add_analyze(p); text = p.format_help()\n"
         "heavy = [m for m in ('pandas', 'scipy', 'statsmodels', 'matplotlib')"
         " if m in sys.modules]\n"
         "print(heavy); print(text)\n"
