@@ -2,8 +2,10 @@
 planned contrasts under an explicit error model, descriptives, linear mixed models and
 reports. A library: it never imports ``server``.
 
-The names below load on first use, so ``perceptlab.analysis.cli`` (and ``perceptlab --help``)
-start without pandas or scipy. ``to_html`` lives in :mod:`perceptlab.analysis.report.html`.
+The names below load on first use (each is then a plain attribute of the package), so
+``perceptlab.analysis``, ``perceptlab.analysis.options`` and ``perceptlab.analysis.cli`` (and
+``perceptlab --help``) import without numpy, pandas or scipy. No module directly in the
+package shares a name with them (tests/analysis/test_public_api.py).
 """
 
 from importlib import import_module
@@ -26,6 +28,7 @@ _EXPORTS = {
     "planned_contrasts": "anova.planned",
     "analyze": "report.result",
     "to_text": "report.text",
+    "to_html": "report.html",
     # adaptive procedures and threshold estimates
     "Observer": "adaptive.observers",
     "QuestPlus": "adaptive.quest",
@@ -39,7 +42,14 @@ _EXPORTS = {
 __all__ = sorted(_EXPORTS)
 
 
-def __getattr__(name: str):
-    if name in _EXPORTS:
-        return getattr(import_module(f".{_EXPORTS[name]}", __name__), name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+def __getattr__(name: str) -> object:
+    """Load a public name on first access and keep it in the package's namespace."""
+    if name not in _EXPORTS:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(import_module(f".{_EXPORTS[name]}", __name__), name)
+    globals()[name] = value  # later accesses find it without calling __getattr__
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *__all__})
