@@ -8,7 +8,7 @@ import { t } from "./messages.js";
 // the design's no-consent code), null when the design has none.
 export function noConsentUrl(config) {
   if (config.no_consent_url !== undefined) return config.no_consent_url;
-  // A server that does not send `no_consent_url` yet: the same URL as server/study/panels.py's
+  // A server that does not send `no_consent_url` yet: the URL of server/panels/protocols.py's
   // PROLIFIC_COMPLETE. (Remove once every served config has the key.)
   const code = config.no_consent_code;
   if (config.recruitment !== "prolific" || !code) return null;
