@@ -11,6 +11,7 @@ import argparse
 import json
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from perceptlab.analysis.options import (
     ADJUSTMENTS,
@@ -21,6 +22,9 @@ from perceptlab.analysis.options import (
     MODELS,
 )
 from perceptlab.server.cli.common import database_session, write
+
+if TYPE_CHECKING:
+    from collections.abc import Callable
 
 EPILOG = f"""\
 models (--model, --error):
@@ -143,20 +147,17 @@ def _analyze(args: argparse.Namespace) -> int:
         return run_cli(screened, args)
     if args.figures or args.n_boot is not None:
         raise ValueError("--figures and --n-boot belong to the report of a choice design")
-    from perceptlab.server.planning.analysis_plan import analysis_call, in_design_order
-
-    # the design's analysis section, with the flags that were given on top
-    call = analysis_call(screened.design.analysis, given_options(args))
     if screened.data.empty:
         raise ValueError(f"slug: experiment '{args.slug}' has no responses to analyse yet")
-    args.exclusions_report = screened.excluded
-    from perceptlab.server.planning.lock import status
+    from perceptlab.server.planning import reports
 
+    # the design's analysis section, with the flags that were given on top
     with database_session() as session:
-        args.preregistration = status(session, args.slug, call)
-    args.title = getattr(args, "title", None) or screened.design.title
-    frame = in_design_order(screened.design, screened.data)
-    return run_on_frame(frame, args, call)
+        declared = reports.declared(
+            session, args.slug, given=given_options(args), screened=screened
+        )
+    args.title = getattr(args, "title", None) or declared.design.title
+    return _written(lambda: _formatted(reports.analysed(declared, _progress), args), args)
 
 
 def _names(text: str | None) -> list[str] | None:
@@ -225,7 +226,6 @@ def render(frame, args, call: dict | None = None) -> str:
     Raises ValueError for a bad column or factor name (the message names it).
     """
     from perceptlab.analysis.report.result import analyze
-    from perceptlab.analysis.report.text import to_text
 
     call = call if call is not None else library_call(given_options(args))
     result = analyze(
@@ -236,6 +236,13 @@ def render(frame, args, call: dict | None = None) -> str:
     )
     if getattr(args, "preregistration", None):  # {"message", "matches", ...} from the caller
         result["meta"]["preregistration"] = args.preregistration
+    return _formatted(result, args)
+
+
+def _formatted(result: dict, args) -> str:
+    """A result of `analyze()` in ``args``' format (json, text or html, titled ``args.title``)."""
+    from perceptlab.analysis.report.text import to_text
+
     fmt = getattr(args, "format", "text")
     if fmt == "json":
         return json.dumps(result, indent=2, allow_nan=False, ensure_ascii=False) + "\n"
@@ -253,11 +260,17 @@ def run_on_frame(frame, args, call: dict | None = None) -> int:
     ``args`` gives format, output, title and exclusions_report.
     Returns 0, or 2 after printing a one-line error for a bad argument.
     """
+    return _written(lambda: render(frame, args, call), args)
+
+
+def _written(text: Callable[[], str], args) -> int:
+    """The text made by ``text()`` to ``args.output`` or stdout: 0; or 2 after printing the
+    one-line error of a ValueError it raised (a bad column, factor or option)."""
     try:
-        text = render(frame, args, call)
+        made = text()
     except ValueError as exc:
         return _error(str(exc))
-    write(text, getattr(args, "output", None) or None)
+    write(made, getattr(args, "output", None) or None)
     return 0
 
 

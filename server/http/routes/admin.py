@@ -256,27 +256,16 @@ def report_css() -> Response:
 async def report(served: ServedDep, db: DbDep, include_pilot: bool = False) -> HTMLResponse:
     """The analysis the design declares, on the responses its exclusion rules and the
     experimenter's decisions keep (pilot sessions too with `?include_pilot=true`)."""
-    from perceptlab.analysis.report.html import to_html
-    from perceptlab.analysis.report.result import analyze
-    from perceptlab.server.planning.analysis_plan import analysis_call, in_design_order
-    from perceptlab.server.planning.lock import status as lock_status
+    from perceptlab.server.planning import reports
 
-    plan = served.design.analysis
-    if served.design.trial == "choice":  # pairs and procedures: the choice report
-        return await _choice_report(served.design, db, include_pilot)
-    if plan is None:
+    design = served.design
+    if design.trial == "choice":  # pairs and procedures: the choice report
+        return await _choice_report(design, db, include_pilot)
+    if design.analysis is None:
         raise Refusal("not_found", "analysis", "this design declares no analysis section")
-    screened = await db.run(_screened, served.design.slug, include_pilot)
-    preregistration = await db.run(lock_status, served.design.slug, analysis_call(plan))
-
-    def analysed() -> str:  # the statistics and figures in a thread, holding no connection
-        frame = in_design_order(served.design, screened.data)
-        result = analyze(frame, **analysis_call(plan), exclusions_report=screened.excluded)
-        result["meta"]["preregistration"] = preregistration
-        return to_html(result, title=served.design.title, stylesheet="/admin/report.css")
-
-    try:
-        page = await anyio.to_thread.run_sync(analysed)
+    declared = await db.run(reports.declared, design.slug, include_pilot, design)
+    try:  # the statistics and figures in a thread, holding no connection
+        page = await anyio.to_thread.run_sync(reports.html, declared, "/admin/report.css")
     except ValueError as error:
         raise Refusal("conflict", "analysis", f"cannot analyse yet: {error}") from None
     return HTMLResponse(page)
