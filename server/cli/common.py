@@ -1,11 +1,13 @@
-"""What the commands share, said once: the settings, a session on their database, a design
-found by its slug, a design file loaded, output to a file or stdout.
+"""What the commands share, said once: the settings, a session on their database, a database
+URL as it may be shown, a design found by its slug, a design file loaded, output to a file or
+stdout.
 
 Standard library only at import; each helper imports what it uses when called.
 """
 
 from __future__ import annotations
 
+import re
 import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -27,6 +29,19 @@ def database_session() -> Session:
     from perceptlab.server.store.db import make_engine, make_sessionmaker
 
     return make_sessionmaker(make_engine(settings().database_url))()
+
+
+def shown_url(url: str) -> str:
+    """A database URL as it may be printed or logged: ``postgresql://user:***@host/db`` (a
+    ``password=`` query parameter hidden too). Nothing prints a database URL but through this."""
+    from sqlalchemy.engine import make_url
+    from sqlalchemy.exc import ArgumentError
+
+    try:
+        shown = make_url(url).render_as_string(hide_password=True)
+    except (ArgumentError, ValueError):  # not a URL SQLAlchemy reads: hide what looks like one
+        shown = re.sub(r"^([^:/]+://[^:/@]*:).*@", r"\1***@", url)
+    return re.sub(r"([?&]password=)[^&]*", r"\1***", shown, flags=re.IGNORECASE)
 
 
 def load(path: Path, *, check_files: bool = True) -> LoadedDesign:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from perceptlab.server.cli.common import settings
+from perceptlab.server.cli.common import settings, shown_url
 
 
 def add_db(parser: argparse.ArgumentParser) -> None:
@@ -18,5 +18,5 @@ def _db_upgrade(_args: argparse.Namespace) -> int:
 
     url = settings().database_url
     upgrade(url)
-    print(f"database at the newest migration: {url}")
+    print(f"database at the newest migration: {shown_url(url)}")
     return 0
