@@ -5,10 +5,11 @@
 ``NAME`` it defines ``add_NAME(parser)`` (a hyphen in the name is an underscore), which adds
 the command's arguments (and its subcommands, if any) and ``parser.set_defaults(run=...)``;
 the handler takes the parsed arguments and returns the exit code. Command modules import only
-the standard library (and :mod:`perceptlab.analysis.options`) when they load: what a command
-needs is imported in its handler. `perceptlab --help` therefore imports no command module,
-`perceptlab CMD ...` only CMD's, and :func:`build_parser` (the whole parser, for the docs)
-every one, all without the science stack, the database or the HTTP client.
+the standard library, :mod:`.common` (the helpers they share) and
+:mod:`perceptlab.analysis.options` when they load: what a command needs is imported in its
+handler. `perceptlab --help` therefore imports no command module, `perceptlab CMD ...` only
+CMD's, and :func:`build_parser` (the whole parser, for the docs) every one, all without the
+science stack, the database or the HTTP client.
 """
 
 from __future__ import annotations
@@ -107,7 +108,3 @@ def _parser(filled) -> argparse.ArgumentParser:
             module = import_module(f"{__name__}.{command.module}")
             getattr(module, "add_" + name.replace("-", "_"))(sub)
     return parser
-
-
-if __name__ == "__main__":
-    sys.exit(main())
