@@ -33,7 +33,9 @@ def test_fit_matches_r_glm(function):
     #             threshold = exp(-b0/b1), slope = b1
     ref = FIXTURE["fits"][function]
     fit = fit_psychometric(*trials(FIXTURE["k"]), function=function)
-    assert fit["threshold"] == pytest.approx(ref["threshold"], abs=1e-6)
+    # maximum-likelihood fits (ours and glm's IRLS) agree to their convergence: relative
+    # tolerances, as the threshold is in the stimulus's units (1e-7 of the fixture's ~10)
+    assert fit["threshold"] == pytest.approx(ref["threshold"], rel=1e-7)
     assert fit["slope"] == pytest.approx(ref["slope"], rel=1e-6)
     # R's logLik of a binomial glm includes the log binomial coefficients
     n, k = np.array(FIXTURE["n"]), np.array(FIXTURE["k"])
@@ -47,7 +49,9 @@ def test_fit_with_guess_and_lapse_matches_r_optim():
     # P = 0.5 + 0.48 * plogis((x - t) * s): fits$logistic_guess_lapse in the fixture
     ref = FIXTURE["fits"]["logistic_guess_lapse"]
     fit = fit_psychometric(*trials(ref["k"]), guess=ref["guess"], lapse=ref["lapse"])
-    assert fit["threshold"] == pytest.approx(ref["threshold"], abs=1e-5)
+    # two optimisers, each to its convergence: relative tolerances (the threshold is in the
+    # stimulus's units); the log likelihood's absolute one is a likelihood ratio of 1 + 1e-8
+    assert fit["threshold"] == pytest.approx(ref["threshold"], rel=1e-6)
     assert fit["slope"] == pytest.approx(ref["slope"], rel=1e-5)
     assert fit["log_likelihood"] == pytest.approx(ref["log_likelihood"], abs=1e-8)
 
@@ -63,7 +67,8 @@ def test_batch_fit_agrees_with_the_single_fit(function):
     for b in range(0, 50, 7):
         yes = np.concatenate([[1] * kk + [0] * (6 - kk) for kk in k[b]])
         fit = fit_psychometric(np.repeat(x, 6), yes, function=function)
-        assert t[b] == pytest.approx(fit["threshold"], abs=1e-6) == t0[b]
+        # batch Fisher scoring and the single fit (polished by L-BFGS-B), each to its convergence
+        assert t[b] == pytest.approx(fit["threshold"], rel=1e-7) == t0[b]
         assert s[b] == pytest.approx(fit["slope"], rel=1e-5) == s0[b]
 
 

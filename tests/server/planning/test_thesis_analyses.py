@@ -142,7 +142,9 @@ def test_smile_linearity_nohead_crosses_participants_and_clips():
     # The thesis's F(1, 859.9) is not reproduced (its random structure is not stated). The df
     # lie between the clip level's (48 clips - 16 cells = 32) and the participant-intercept
     # model's residual df, 61 x 48 - 61 - 15 = 2852, which they reach when the clips' variance
-    # is estimated as zero (ratings here are random across clips).
+    # is estimated as zero (ratings here are random across clips). Satterthwaite's df come from
+    # a numerical Hessian of the REML deviance, so at that ceiling one may sit a hair above it
+    # (2852.0000060 on one machine, 2e-9 relative): the bounds hold to a relative 1e-6.
     for _, df2 in anova.values():
-        assert 32 - 1e-6 <= df2 <= 2852 + 1e-6
+        assert 32 * (1 - 1e-6) <= df2 <= 2852 * (1 + 1e-6)
     assert {r["model"] for r in result["posthoc"]} == {"mixed"}
