@@ -5,6 +5,7 @@ screen; the session behind a page."""
 from __future__ import annotations
 
 import os
+from datetime import datetime
 from pathlib import Path
 
 import httpx
@@ -76,6 +77,11 @@ def session_state(page, server, slug: str) -> dict:
         slug,
     )
     return httpx.get(f"{server.url}/api/participants/{token}").json()
+
+
+def epoch_ms(text: str) -> float:
+    """An ISO-8601 time the page stamped (shown_at, rating_enabled_at, ...) in ms since 1970."""
+    return datetime.fromisoformat(text.replace("Z", "+00:00")).timestamp() * 1000
 
 
 def inject_axe(page) -> None:

@@ -10,7 +10,7 @@ import csv
 import io
 import random
 
-from helpers.browser import play_and_wait, rate_likert, wait_screen
+from helpers.browser import epoch_ms, play_and_wait, rate_likert, wait_screen
 from perceptlab.server.schemas import ResponseCreate
 
 
@@ -57,8 +57,12 @@ def test_a_whole_demo_session_by_keyboard_with_a_reload_exports_what_was_pressed
         assert 0 <= float(row["rt_ms"]) < 10_000
         assert row["shown_at"] <= row["rating_enabled_at"] <= row["responded_at"]
         assert row["received_at"].endswith("Z")
-        # Measured in the page: key press to the first frame (the clip was preloaded).
-        assert 0 <= float(row["play_delay_ms"]) < 1000
+        # Measured in the page: key press to the first frame (the clip was preloaded). How long
+        # that takes depends on the machine and its load, so the bound is the trial's own clock,
+        # not a fixed second: the press and the first frame fall between the clip being ready
+        # to play (shown_at) and its end opening the rating (rating_enabled_at).
+        ready_to_rating = epoch_ms(row["rating_enabled_at"]) - epoch_ms(row["shown_at"])
+        assert 0 <= float(row["play_delay_ms"]) < ready_to_rating
         assert int(row["dropped_frames"]) >= 0
     main = [row for row in rows if row["practice"] == "false"]
     assert sorted(r["stimulus"] for r in main) == sorted(

@@ -23,12 +23,11 @@ import random
 import shutil
 import statistics
 import time
-from datetime import datetime
 from pathlib import Path
 
 import httpx
 import pytest
-from helpers.browser import session_state, wait_screen
+from helpers.browser import epoch_ms, session_state, wait_screen
 from helpers.paths import TESTS
 from helpers.postgres import POSTGRES_URL, fresh_postgres, postgres_reason
 from helpers.servers import LiveServer
@@ -317,10 +316,6 @@ def behind_the_server() -> None:
             for task in Path(f"/proc/{pid}/task").glob("*"):
                 with contextlib.suppress(OSError, ValueError):
                     os.setpriority(os.PRIO_PROCESS, int(task.name), BROWSER_NICE)
-
-
-def epoch_ms(text: str) -> float:
-    return datetime.fromisoformat(text.replace("Z", "+00:00")).timestamp() * 1000
 
 
 def where_it_went(fetches: list, answered: float, shown: float) -> dict[str, float]:

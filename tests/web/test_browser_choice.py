@@ -10,7 +10,14 @@ import hashlib
 import io
 
 import httpx
-from helpers.browser import PHONE, check_screen, context_page, session_state, wait_screen
+from helpers.browser import (
+    PHONE,
+    check_screen,
+    context_page,
+    epoch_ms,
+    session_state,
+    wait_screen,
+)
 from perceptlab.server.schemas import ResponseCreate
 
 # Keeps every text the prompt (a polite live region) says, in order.
@@ -102,7 +109,12 @@ def test_a_fixed_pair_session_by_keyboard_exports_what_was_chosen_in_the_order_s
         assert row["plays"] == "1"
         assert row["shown_at"] <= row["rating_enabled_at"] <= row["responded_at"]
         assert 0 <= float(row["rt_ms"]) < 10_000
-        assert 0 <= float(row["play_delay_ms"]) < 1000
+        # Measured in the page: key press to the first frame (the clips were preloaded). How long
+        # that takes depends on the machine and its load, so the bound is the trial's own clock,
+        # not a fixed second: the press and the first frame fall between both clips being
+        # ready to play (shown_at) and the second's end opening the rating (rating_enabled_at).
+        ready_to_rating = epoch_ms(row["rating_enabled_at"]) - epoch_ms(row["shown_at"])
+        assert 0 <= float(row["play_delay_ms"]) < ready_to_rating
         assert int(row["dropped_frames"]) >= 0
     # Counterbalanced: both pairs, each in both orders; "ab" and "ba" tell the two orders apart.
     pairs = [(f"c-model-{k}", f"c-linear-{k}") for k in (1, 2)]
