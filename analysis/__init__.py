@@ -9,6 +9,7 @@ package shares a name with them (tests/analysis/test_public_api.py).
 """
 
 from importlib import import_module
+from typing import Any
 
 _EXPORTS = {
     # choice (2AFC) trials and their report
@@ -42,7 +43,7 @@ _EXPORTS = {
 __all__ = sorted(_EXPORTS)
 
 
-def __getattr__(name: str) -> object:
+def __getattr__(name: str) -> Any:
     """Load a public name on first access and keep it in the package's namespace."""
     if name not in _EXPORTS:
         raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

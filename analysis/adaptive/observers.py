@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from perceptlab.analysis.adaptive.psychometric import psychometric
 from perceptlab.analysis.adaptive.quest import QuestPlus
@@ -32,7 +34,7 @@ class Observer:
         lapse: float = 0.0,
         rng: np.random.Generator | int | None = None,
     ) -> None:
-        self.params = dict(
+        self.params: dict[str, Any] = dict(
             threshold=threshold, slope=slope, function=function, guess=guess, lapse=lapse
         )
         psychometric(1.0, **self.params)  # bad parameters fail here, not at the first answer

@@ -213,7 +213,7 @@ class QuestPlus:
         The value after a yes and after a no at :attr:`value`, for rendering ahead; a branch
         that stops gives no value. Empty once stopped.
         """
-        values = {self.after(yes) for yes in (True, False)} - {None}
+        values = {value for yes in (True, False) if (value := self.after(yes)) is not None}
         return tuple(sorted(values))
 
     def _moments(self, post: np.ndarray) -> dict[str, float]:

@@ -211,6 +211,7 @@ def _pooled(cell, x, yes, participant, level, revs, options, n_boot, seed) -> di
     np.add.at(k, (codes, inv), answers)
     np.add.at(n, (codes, inv), 1.0)
     rng = _rng(seed, "pooled", level)
+    weights: np.ndarray
     if len(who) >= 2:
         weights = rng.multinomial(len(who), np.full(len(who), 1 / len(who)), size=n_boot)
     else:  # one participant: a cluster bootstrap has nothing to resample

@@ -25,20 +25,22 @@ def adjust_family(
     """
     m = len(t)
     with np.errstate(invalid="ignore"):
-        p = 2 * stats.t.sf(np.abs(t), df)
+        # np.asarray: scipy's stubs give float | ndarray; arrays in, the same arrays out
+        p = np.asarray(2 * stats.t.sf(np.abs(t), df))
     if adjust == "tukey":
         with np.errstate(invalid="ignore"):
             p_adj = stats.studentized_range.sf(np.abs(t) * np.sqrt(2), k, df)
             # the quantile is a root search: once per distinct df
             uniq, inverse = np.unique(np.asarray(df, dtype=float), return_inverse=True)
-            crit = stats.studentized_range.ppf(1 - alpha, k, uniq)[inverse] / np.sqrt(2)
+            q = np.asarray(stats.studentized_range.ppf(1 - alpha, k, uniq))
+            crit = q[inverse] / np.sqrt(2)
         return p, np.clip(p_adj, 0, 1), crit
     if adjust == "sidak":
         level = (1 - alpha) ** (1 / m)
-        return p, 1 - (1 - p) ** m, stats.t.ppf(1 - (1 - level) / 2, df)
+        return p, 1 - (1 - p) ** m, np.asarray(stats.t.ppf(1 - (1 - level) / 2, df))
     if adjust == "none":
-        return p, p.copy(), stats.t.ppf(1 - alpha / 2, df)
-    crit = stats.t.ppf(1 - alpha / (2 * m), df)
+        return p, p.copy(), np.asarray(stats.t.ppf(1 - alpha / 2, df))
+    crit = np.asarray(stats.t.ppf(1 - alpha / (2 * m), df))
     if adjust not in ("bonferroni", "holm"):
         raise ValueError(f"`adjust` must be one of {ADJUSTMENTS}, not {adjust!r}")
     return p, adjust_p(p, adjust), crit

@@ -101,7 +101,9 @@ class ErrorModel:
 
 def within_strata(cells: CellMatrix) -> list[tuple[tuple[str, ...], np.ndarray]]:
     """Every within term (the empty term first) with its orthonormal contrast matrix."""
-    out = [((), within_matrix(cells.within_shape, [False] * len(cells.within)))]
+    out: list[tuple[tuple[str, ...], np.ndarray]] = [
+        ((), within_matrix(cells.within_shape, [False] * len(cells.within)))
+    ]
     for k in range(1, len(cells.within) + 1):
         for term in combinations(cells.within, k):
             out.append((term, within_matrix(cells.within_shape, [f in term for f in cells.within])))

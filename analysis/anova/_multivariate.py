@@ -39,7 +39,7 @@ def multivariate_tests(eig: np.ndarray, q: int, df_res: float) -> dict[str, tupl
     wilks = float(np.prod(1 / (1 + eig)))
     t1 = df_res - 0.5 * (p - q + 1)
     t2 = (p * q - 2) / 4
-    t3 = p**2 + q**2 - 5
+    t3: float = p**2 + q**2 - 5
     t3 = np.sqrt(((p * q) ** 2 - 4) / t3) if t3 > 0 else 1.0
     w_df2 = t1 * t3 - 2 * t2
     out["Wilks"] = (wilks, ((wilks ** (-1 / t3) - 1) * w_df2) / p / q, p * q, w_df2)

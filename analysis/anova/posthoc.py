@@ -95,7 +95,7 @@ def families(grid: list[tuple], factors: list[str], simple) -> list[tuple[str, s
     if simple is False or simple is None:
         return [(":".join(factors), None, pairs)]
     targets = factors if simple is True else as_list(simple, "simple")
-    out = []
+    out: list[tuple[str, str | None, list]] = []
     for t in targets:
         if t not in factors or len(factors) < 2:
             raise ValueError(

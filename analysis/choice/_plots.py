@@ -3,13 +3,18 @@
 from __future__ import annotations
 
 import math
+from typing import cast
 
 import numpy as np
 import pandas as pd
+from matplotlib.colors import ListedColormap
 from perceptlab.analysis.report._pieces import plt
 
 MAX_TRACKS = 24  # participants drawn in the staircase figure (a demo run of 20 fits)
-COLORS = plt.get_cmap("tab10").colors
+# tab10 is a ListedColormap of ten RGB tuples (its stubs say a Colormap of any colours)
+COLORS = cast(
+    tuple[tuple[float, float, float], ...], cast(ListedColormap, plt.get_cmap("tab10")).colors
+)
 # axis labels of the procedures' parameters (a make key) where a unit is known
 PARAMETER_LABELS = {"duration_frames": "blink duration (frames at 30 fps)"}
 

@@ -69,13 +69,13 @@ def _check_estimable(items: list[str], i, j, wins, n) -> None:
     n_parts, labels = csgraph.connected_components(graph, directed=True, connection="strong")
     if n_parts == 1:
         return
-    graph = graph.tocsr()
-    problems = []
+    rows = graph.tocsr()
+    problems: list[str] = []
     for c in range(n_parts):
         members = np.flatnonzero(labels == c)
         others = np.flatnonzero(labels != c)
-        never_lost = graph[others][:, members].sum() == 0
-        never_won = graph[members][:, others].sum() == 0
+        never_lost = rows[others][:, members].sum() == 0
+        never_won = rows[members][:, others].sum() == 0
         if not (never_lost or never_won):
             continue
         names = [items[m] for m in members]

@@ -31,7 +31,8 @@ from perceptlab.analysis.mixed._lmm import LinearMixedModel, lower_indices
 
 def _parameters(model: LinearMixedModel, theta: np.ndarray, sigma: float):
     """(g, [(Z block or None for the residual, E or None)]) in pbkrtest's order."""
-    out, at, col = [], 0, 0
+    out: list[tuple[float, np.ndarray | None, np.ndarray | None]] = []
+    at = col = 0
     for term in model.terms:
         t = np.zeros((term.k, term.k))
         t[lower_indices(term.k)] = theta[at : at + term.n_theta]

@@ -49,7 +49,7 @@ class MixedResult:
     converged: bool
     n_obs: int
     dropped: list[dict] = field(default_factory=list)
-    fit: object = None  # the fitted _MixedFit, for contrasts
+    fit: _MixedFit | None = None  # the fit, for contrasts
 
 
 def _coded(codes: np.ndarray, k: int) -> np.ndarray:
@@ -311,6 +311,7 @@ def mixed_pairwise(
     Columns as :func:`perceptlab.analysis.anova.posthoc.pairwise`; ``model`` is ``"mixed"``.
     """
     fit = result.fit
+    assert fit is not None  # mixed_model's results have it
     factors = effect.split(":") if isinstance(effect, str) else as_list(effect, "effect")
     for f in factors:
         if f not in fit.coding.factors:

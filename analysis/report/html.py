@@ -127,7 +127,7 @@ def figures(result: dict) -> list[dict]:
     by_effect: dict[str, list[dict]] = {}
     for row in result["descriptives"]:
         by_effect.setdefault(row["effect"], []).append(row)
-    out = []
+    out: list[dict] = []
     for effect, rows in by_effect.items():
         factors = effect.split(":")
         if len(out) >= MAX_FIGURES:

@@ -25,6 +25,7 @@ def parameter_value(procedure: Procedure, alternative: Alternative, x: float) ->
     if alternative.value is not None:
         value = alternative.value
     else:
+        assert alternative.offset is not None  # an alternative has a value or an offset
         value = round(x + alternative.offset, 9)
     if isinstance(value, float) and value.is_integer():
         return int(value)

@@ -9,6 +9,7 @@ from __future__ import annotations
 import itertools
 import math
 from collections import Counter
+from collections.abc import Sequence
 from pathlib import Path
 
 from perceptlab.analysis.anova.contrast_spec import parse_contrast
@@ -77,7 +78,7 @@ def _check_ids(design: Design) -> Found:
     return found
 
 
-def _check_levels(stimuli: list[Stimulus], design: Design, source, *, required: bool) -> Found:
+def _check_levels(stimuli: Sequence[Stimulus], design: Design, source, *, required: bool) -> Found:
     source = source if isinstance(source, tuple) else (source,)
     factors = {factor.name: factor for factor in design.factors}
     found: Found = []

@@ -180,12 +180,14 @@ def _read_stimuli_csv(
             problems.append(Problem(Position(file, line, 1), message))
             continue
         record = dict(zip(header, row, strict=True))
-        stimulus = {"id": record["id"], "file": record["file"], "levels": {}, "make": {}}
+        levels: dict[str, str] = {}
+        make: dict[str, str | int | float] = {}
         for name, value in record.items():
             if name.startswith("make.") and value != "":
-                stimulus["make"][name.removeprefix("make.")] = _number(value)
+                make[name.removeprefix("make.")] = _number(value)
             elif name in factor_names and value != "":
-                stimulus["levels"][name] = value
+                levels[name] = value
+        stimulus = {"id": record["id"], "file": record["file"], "levels": levels, "make": make}
         try:
             stimuli.append(Stimulus.model_validate(stimulus))
         except ValidationError as error:
@@ -196,10 +198,10 @@ def _read_stimuli_csv(
             positions.values[("stimuli", len(stimuli) - 1)] = Position(file, line, 1)
             for name in header:
                 key = ("stimuli", len(stimuli) - 1, "levels" if name in factor_names else name)
-                column = Position(file, line, header.index(name) + 1)
-                positions.values.setdefault(key, column)
+                cell = Position(file, line, header.index(name) + 1)
+                positions.values.setdefault(key, cell)
                 if name in factor_names:
-                    positions.values[(*key, name)] = column
+                    positions.values[(*key, name)] = cell
     return text, stimuli, problems
 
 

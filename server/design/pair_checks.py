@@ -13,7 +13,15 @@ from perceptlab.server.design.schema import Design
 Found = list[tuple[tuple, str]]
 # The export's columns of choice trials (`data/export_choice.py` documents them; a test keeps
 # the two lists equal): a factor of a choice design named so would have no column of its own.
-EXPORT_COLUMNS = ("trial_type", "first", "second", "chosen", "unchosen", "order", "procedure")
+EXPORT_COLUMNS: tuple[str, ...] = (
+    "trial_type",
+    "first",
+    "second",
+    "chosen",
+    "unchosen",
+    "order",
+    "procedure",
+)
 EXPORT_COLUMNS += ("x", "yes", "chosen_level", "unchosen_level")
 
 
@@ -58,6 +66,7 @@ def _check_practice(design: Design) -> Found:
 
 
 def _check_list(design: Design) -> Found:
+    assert design.pairs is not None and design.pairs.list is not None  # (check_pairs)
     stimuli = {stimulus.id: stimulus for stimulus in design.stimuli}
     between = [factor.name for factor in design.between]
     found: Found = []
@@ -79,6 +88,7 @@ def _check_list(design: Design) -> Found:
 
 
 def _check_compare(design: Design) -> Found:
+    assert design.pairs is not None and design.pairs.compare is not None  # (check_pairs)
     name = design.pairs.compare
     loc = ("pairs", "compare")
     factor = design.factor(name)
@@ -102,6 +112,7 @@ def _check_compare(design: Design) -> Found:
 
 def _check_made(design: Design) -> Found:
     """The pairs made: some for every between group, and each in a block."""
+    assert design.pairs is not None  # (check_pairs)
     pairs = design_pairs(design)
     if not pairs:
         how = (

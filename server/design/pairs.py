@@ -44,9 +44,10 @@ class Pair:
 
     def alternatives(self) -> tuple[dict, dict]:
         """The two alternatives as a trial stores them (design order a, b)."""
-        return tuple(
+        a, b = (
             {"name": s.id, "file": s.file, "stimulus": s.id, "make": None} for s in self.stimuli
         )
+        return a, b
 
 
 @dataclass(frozen=True)
@@ -68,6 +69,7 @@ class Shown:
 def compare_cells(design: Design, stimuli: list[Stimulus]) -> dict[tuple, dict[str, list]]:
     """The stimuli of each cell of the other factors' levels, by level of the compared factor,
     in the design's order (a stimulus without a level of it is in no pair)."""
+    assert design.pairs is not None and design.pairs.compare is not None  # pairs by a factor
     name = design.pairs.compare
     cells: dict[tuple, dict[str, list[Stimulus]]] = {}
     for stimulus in stimuli:
@@ -85,6 +87,7 @@ def design_pairs(design: Design) -> list[Pair]:
         return []
     if design.pairs.list is not None:
         return _listed(design.pairs.list, design.stimuli)
+    assert design.pairs.compare is not None  # the one source when there is no list (Pairs)
     factor = design.factor(design.pairs.compare)
     if factor is None:
         return []

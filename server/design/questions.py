@@ -72,12 +72,13 @@ class Question(_Strict):
             return str(value)
         if self.type in ("number", "likert"):
             low, high = (self.min, self.max) if self.type == "number" else (1, self.points)
-            whole = isinstance(value, int) and not isinstance(value, bool)
+            assert low is not None and high is not None  # a number has both (_fits_its_type)
+            number = value if isinstance(value, int) and not isinstance(value, bool) else None
             if isinstance(value, str) and re.fullmatch(r"-?\d{1,9}", value.strip()):
-                value, whole = int(value), True
-            if not whole or not low <= value <= high:
+                number = int(value)
+            if number is None or not low <= number <= high:
                 raise ValueError(f"must be a whole number from {low} to {high}")
-            return str(value)
+            return str(number)
         text = str(value).strip() if isinstance(value, str) else None
         if text is None or len(text) > self.max_length:
             raise ValueError(f"must be a text of at most {self.max_length} characters")

@@ -53,6 +53,7 @@ class AnyTrial(Protocol):
 
 def shown_alternatives(trial: AnyTrial) -> list[dict]:
     """A choice trial's two alternatives in the order shown: "ba" puts b first."""
+    assert trial.alternatives is not None  # a choice trial's two clips
     a, b = trial.alternatives
     return [b, a] if trial.order == "ba" else [a, b]
 
@@ -223,7 +224,9 @@ def _groups(design: Design, stimuli: list) -> list[list]:
     return [stimuli]
 
 
-def _block_sequence(design: Design, stimuli: list[Stimulus], rng: random.Random) -> list[list]:
+def _block_sequence(
+    design: Design, stimuli: list[Stimulus] | list[Shown], rng: random.Random
+) -> list[list]:
     """The blocks in presentation order, each repetition of the sequence included."""
     groups = _groups(design, stimuli)
     order = design.blocks.order

@@ -9,6 +9,7 @@ Every model forbids unknown keys so that a typo is an error, not a silently igno
 from __future__ import annotations
 
 import re
+from collections.abc import Sequence
 from typing import Annotated, Any, Literal
 
 from perceptlab.analysis.anova.contrast_spec import parse_contrast
@@ -375,7 +376,10 @@ class Design(Strict, ParticipantOptions):
         shown) or 2: a two-point scale."""
         if self.trial == "choice":
             return LikertScale(type="likert", points=2, question=self.choice_options.question)
-        return self.scale if self.scales is None else self.scales[0]
+        if self.scales is not None:
+            return self.scales[0]
+        assert self.scale is not None  # one of them is set (_one_way_to_rate)
+        return self.scale
 
     @property
     def choice_options(self) -> Choice:
@@ -393,7 +397,7 @@ class Design(Strict, ParticipantOptions):
         return next((factor for factor in self.factors if factor.name == name), None)
 
     @property
-    def stimulus_sources(self) -> list[tuple[tuple[str, ...], list[Stimulus]]]:
+    def stimulus_sources(self) -> list[tuple[tuple[str, ...], Sequence[Stimulus]]]:
         """Every list of clips, with its place in the YAML: main, practice, catch trials."""
         return [
             (("stimuli",), self.stimuli),

@@ -29,12 +29,13 @@ def check_simulate(design: Design) -> Found:
         if unknown:
             found.append((loc, f"simulate: '{unknown[0]}' is not a factor of the design"))
             continue
+        known = [factor for factor in factors if factor is not None]  # all of them, here
         for cell in offsets:
             levels = cell.split(":")
-            if len(levels) != len(factors) or any(
-                level not in factor.levels for level, factor in zip(levels, factors, strict=True)
+            if len(levels) != len(known) or any(
+                level not in factor.levels for level, factor in zip(levels, known, strict=True)
             ):
-                expected = ":".join(f"<{factor.name}>" for factor in factors)
+                expected = ":".join(f"<{factor.name}>" for factor in known)
                 found.append(
                     ((*loc, cell), f"simulate: '{cell}' is not a level of {key} ({expected})")
                 )
@@ -52,6 +53,7 @@ def _check_choice(design: Design, model: ChoiceSimulate) -> Found:
             found.append((("simulate",), "simulate: adaptive procedures need an observer:"))
             break
         if observer.threshold_of(dict(procedure.levels)) is None:
+            assert isinstance(observer.threshold, dict)  # a number is every procedure's
             ((factor, _),) = observer.threshold.items()
             level = procedure.levels.get(factor)
             found.append(

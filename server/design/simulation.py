@@ -9,7 +9,7 @@ the one or the other by its keys, so an error names the model the experimenter m
 
 from __future__ import annotations
 
-from typing import Annotated, Literal
+from typing import Annotated, Literal, cast
 
 from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag, model_validator
 
@@ -72,7 +72,8 @@ class Observer(Strict):
 def simulate_kind(value: object) -> str:
     """Which `simulate:` model a mapping is (the tag of the design's union): choice trials'
     (`observer`, `worths`) or ratings' (`intercept`, `effects`), so an error names one model."""
-    keys = set(value) if isinstance(value, dict) else set(type(value).model_fields)
+    # pydantic hands the discriminator the YAML's mapping or an already built model
+    keys = set(value) if isinstance(value, dict) else set(type(cast(BaseModel, value)).model_fields)
     return "choice-model" if keys & {"observer", "worths"} else "rating-model"
 
 
