@@ -1,0 +1,1 @@
+../../perceptlab/__init__.py
