@@ -3,9 +3,9 @@ planned contrasts under an explicit error model, descriptives, linear mixed mode
 reports. A library: it never imports ``server``.
 
 The names below load on first use (each is then a plain attribute of the package), so
-``perceptlab.analysis``, ``perceptlab.analysis.options`` and ``perceptlab.analysis.cli`` (and
-``perceptlab --help``) import without numpy, pandas or scipy. No module directly in the
-package shares a name with them (tests/analysis/test_public_api.py).
+``perceptlab.analysis`` and ``perceptlab.analysis.options`` (and with them the design's
+validation and ``perceptlab --help``) import without numpy, pandas or scipy. No module
+directly in the package shares a name with them (tests/analysis/test_public_api.py).
 """
 
 from importlib import import_module

@@ -170,8 +170,9 @@ def pairwise(
         1 - confidence level of the (family-wise adjusted) intervals.
     model : {"multivariate", "univariate"}, optional
         The error model of every comparison, whatever ``adjust`` is (see Notes); default
-        multivariate, or univariate under the pooled error. As :func:`~.result.analyze`'s
-        ``model`` (whose ``"mixed"`` is :func:`~.mixed.model.mixed_pairwise`).
+        multivariate, or univariate under the pooled error. As
+        :func:`~perceptlab.analysis.report.result.analyze`'s ``model`` (whose ``"mixed"`` is
+        :func:`~perceptlab.analysis.mixed.model.mixed_pairwise`).
     error : {"separate", "pooled"}
         ``"pooled"``: the univariate model with the one pooled within error (see Notes).
         ``model="pooled"`` is the deprecated spelling of ``error="pooled"`` (it warns).
