@@ -12,6 +12,7 @@ import socket
 import subprocess
 import sys
 import time
+from collections.abc import Iterator
 from pathlib import Path
 
 import httpx
@@ -24,12 +25,11 @@ from helpers.paths import ROOT
 # the probe and the server's bind, and no outgoing connection holds one either.
 _FIRST_PORT, _PORTS_PER_WORKER = 20_000, 400
 _WORKER = os.environ.get("PYTEST_XDIST_WORKER", "")
+_CANDIDATES: Iterator[int] | None = None
 if _WORKER.startswith("gw") and _WORKER[2:].isdigit():
     _block = _FIRST_PORT + int(_WORKER[2:]) % 30 * _PORTS_PER_WORKER
     _start = random.randrange(_PORTS_PER_WORKER)  # not the same ports as the last run
     _CANDIDATES = (_block + (_start + step) % _PORTS_PER_WORKER for step in itertools.count())
-else:
-    _CANDIDATES = None
 
 
 def free_port() -> int:

@@ -8,6 +8,7 @@ from __future__ import annotations
 import csv
 import hashlib
 import io
+from collections.abc import Callable
 
 import httpx
 from helpers.browser import (
@@ -31,7 +32,7 @@ new MutationObserver(() => {
 """
 
 
-def stimulus_of_url(server, experiments, slug: str) -> dict[str, str]:
+def stimulus_of_url(server, experiments, slug: str) -> Callable[[str], str]:
     """Clip URL -> stimulus id: a clip is published under the hash of its bytes, so it is told
     by comparing those bytes with the design's files."""
     folder = experiments / "clips" / slug

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import json
 import uuid
+from collections.abc import Sequence
 
 import httpx
 from helpers.browser import rate_likert, wait_screen
@@ -35,7 +36,7 @@ def counts(url: str) -> dict[str, int]:
     return found
 
 
-def erasures(url: str) -> list[Erasure]:
+def erasures(url: str) -> Sequence[Erasure]:
     engine = create_engine(url)
     with Session(engine) as session:
         found = session.scalars(select(Erasure).order_by(Erasure.id)).all()
