@@ -7,6 +7,12 @@ import pkgutil
 import pytest
 
 PACKAGES = ["perceptlab.analysis", "perceptlab.stimuli"]
+# Examples that render clips or draw figures: seconds each.
+SLOW = {
+    "perceptlab.stimuli.models.plot",
+    "perceptlab.stimuli.models.synthetic_smiles",
+    "perceptlab.stimuli.pipeline.smile_clip",
+}
 
 
 def modules() -> list[str]:
@@ -18,7 +24,9 @@ def modules() -> list[str]:
     return out
 
 
-@pytest.mark.parametrize("name", modules())
+@pytest.mark.parametrize(
+    "name", [pytest.param(n, marks=pytest.mark.slow) if n in SLOW else n for n in modules()]
+)
 def test_docstring_examples(name):
     module = importlib.import_module(name)
     finder = doctest.DocTestFinder()

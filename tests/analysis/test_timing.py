@@ -58,6 +58,7 @@ def test_surrogate_test_finds_a_planted_offset_coupling() -> None:
     assert row["cohens_d"] > 0.8
 
 
+@pytest.mark.slow
 def test_surrogate_test_finds_nothing_in_uncoupled_data() -> None:
     ps = [
         blink_smile_timing(_participants(s, coupled=False), n_surrogates=300, seed=s)

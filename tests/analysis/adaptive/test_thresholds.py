@@ -50,6 +50,7 @@ def estimates(simulated) -> pd.DataFrame:
     return threshold_estimates(simulated, n_boot=200, trial_order="trial")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("procedure", ["stair", "quest"])
 def test_known_thresholds_are_recovered_within_their_ci(estimates, procedure):
     rows = estimates[(estimates.procedure == procedure) & (estimates.participant != "pooled")]

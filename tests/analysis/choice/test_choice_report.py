@@ -139,6 +139,7 @@ def test_adaptive_only(adaptive):
     assert "order-bias" in page  # adaptive choices have an order too
 
 
+@pytest.mark.slow
 def test_both_and_the_figures(pairs, adaptive, tmp_path):
     both = pd.concat([pairs, adaptive], ignore_index=True)
     estimates = stand_in_estimates(adaptive, "profile")
@@ -155,6 +156,7 @@ def test_both_and_the_figures(pairs, adaptive, tmp_path):
     assert sorted(_inline_pngs(page)) == sorted(figures.values())  # the same drawings
 
 
+@pytest.mark.slow
 def test_many_participants_are_cut_and_said(adaptive):
     from perceptlab.analysis.choice._plots import MAX_TRACKS
 
@@ -174,6 +176,7 @@ def test_with_threshold_estimates(adaptive):
     assert "Adaptive procedures: thresholds" in page and "pooled" in page
 
 
+@pytest.mark.slow
 def test_an_estimate_outside_its_percentile_interval_is_drawn(adaptive):
     # A percentile bootstrap interval need not hold its estimate (an estimate at a bound of the
     # fit, resamples falling on one side): the forest plot must still be drawn, not refused

@@ -96,6 +96,7 @@ def test_exclusions_report_is_listed_with_dropped_participants():
     assert res["meta"]["n_participants"] == 9
 
 
+@pytest.mark.slow
 def test_text_report_has_apa_lines(obk_result):
     text = to_text(obk_result)
     # the corrected test, named (afex prints 1.60, 15.99), in every headline
@@ -106,6 +107,7 @@ def test_text_report_has_apa_lines(obk_result):
         assert html.escape(line, quote=False) in page and line in text
 
 
+@pytest.mark.slow
 def test_html_report_links_its_stylesheet_when_served(obk_result):
     page = to_html(obk_result, stylesheet="/admin/report.css")
     assert '<link rel="stylesheet" href="/admin/report.css">' in page
@@ -129,6 +131,7 @@ def test_apa_formatting():
     assert apa.fmt_p(None) == "p = n/a"
 
 
+@pytest.mark.slow
 def test_html_report_is_self_contained(obk_result):
     page = to_html(obk_result)
     assert page.startswith("<!doctype html>")

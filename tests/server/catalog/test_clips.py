@@ -115,6 +115,7 @@ def test_no_clip_url_or_served_file_names_a_level_practice_and_catch_included(de
     assert mp4_seconds(path) == pytest.approx(int(row["frames"]) / int(row["fps"]))
 
 
+@pytest.mark.slow
 def test_only_the_files_a_design_names_are_served(demo_client):
     clip_dir = clip_dir_of(demo_client, "demo")
     stray = clip_dir / "notes.mp4"  # a file in the folder that no design names
@@ -133,6 +134,7 @@ def test_only_the_files_a_design_names_are_served(demo_client):
         stray.unlink()
 
 
+@pytest.mark.slow
 def test_head_etag_304_immutable_caching_and_ranges(demo_client):
     url = start(demo_client, "demo")["trials"][0]["clip_url"]
     data = demo_client.get(url).content
@@ -181,6 +183,7 @@ def thesis_site(tmp_path, experiments_dir) -> Path:
     return folder
 
 
+@pytest.mark.slow
 def test_the_thesis_designs_serve_every_clip_under_its_content_hash(sqlite_url, thesis_site):
     settings = Settings(database_url=sqlite_url, experiments_dir=thesis_site)
     with TestClient(create_app(settings)) as client:
@@ -264,6 +267,7 @@ def cli(capsys, *args: str) -> tuple[int, str, str]:
     return code, out.out, out.err
 
 
+@pytest.mark.slow
 def test_publish_writes_what_the_cdn_serves_under_the_names_participants_get(
     sqlite_url, experiments_dir, tmp_path, monkeypatch, capsys
 ):

@@ -8,6 +8,7 @@ import time
 import uuid
 from pathlib import Path
 
+import pytest
 from helpers.clips import build_design_clips
 from helpers.taking_part import app_client
 
@@ -53,6 +54,7 @@ def start(client) -> dict:
     return reply.json()
 
 
+@pytest.mark.slow
 def test_a_clip_built_while_serving_becomes_playable_without_restart(sqlite_url, tmp_path):
     folder = folder_with_design(tmp_path)
     with app_client(sqlite_url, folder, admin_token=TOKEN) as client:
@@ -79,6 +81,7 @@ def test_a_clip_built_while_serving_becomes_playable_without_restart(sqlite_url,
         assert client.get(gone).status_code == 404
 
 
+@pytest.mark.slow
 def test_an_edited_design_is_a_new_version_and_started_participants_keep_theirs(
     sqlite_url, tmp_path
 ):
@@ -107,6 +110,7 @@ def test_an_edited_design_is_a_new_version_and_started_participants_keep_theirs(
         assert [v["number"] for v in versions] == [1, 2]
 
 
+@pytest.mark.slow
 def test_the_reload_action_without_the_watcher(sqlite_url, tmp_path):
     folder = folder_with_design(tmp_path)
     build_design_clips(folder / "reload-test.yaml")

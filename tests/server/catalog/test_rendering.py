@@ -80,6 +80,7 @@ def test_on_demand_clips_are_the_bytes_the_offline_build_writes(tmp_path, render
     )  # and no temporary file left
 
 
+@pytest.mark.slow
 def test_concurrent_requests_for_one_file_render_it_once(tmp_path, renderer):
     make = {"model": "blink", "profile": "SL", "duration_frames": 8.5}
     file = clip_file(make, CLIPS)
@@ -193,6 +194,7 @@ def test_a_bad_make_fails_its_clip_naming_the_file_and_key(tmp_path, renderer):
         renderer.ensure(tmp_path, "../escape.mp4", {}, *_size())
 
 
+@pytest.mark.slow
 def test_a_killed_worker_fails_its_clip_and_the_pool_goes_on(tmp_path):
     long_smile = {"model": "smile", "smile_type": "model", "lead_ms": 9000, "tail_ms": 9000}
     with Renderer(1) as pool:

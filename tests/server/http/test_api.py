@@ -11,6 +11,7 @@ from perceptlab.server.store.models import Event, Participant, Response, Trial
 from sqlalchemy import select
 
 
+@pytest.mark.slow
 def test_start_gives_the_scheduled_trials_without_revealing_conditions(client, settings):
     state = start(client)
     assert len(state["trials"]) == 20  # 2 practice + 3 profiles x 2 durations x 3 exemplars
@@ -36,6 +37,7 @@ def test_the_stored_trials_follow_the_seeded_schedule(client, settings):
     assert stored == [t.stimulus for t in schedule(design, participant.seed)]
 
 
+@pytest.mark.slow
 def test_the_same_client_resumes_with_its_secret_and_never_gets_a_second_participant(
     client, settings
 ):
@@ -94,6 +96,7 @@ def test_a_bad_response_is_refused_in_json_naming_the_field_and_stores_nothing(
     assert count(settings, Response) == 0
 
 
+@pytest.mark.slow
 def test_unknown_token_and_unknown_experiment_are_404_json(client):
     reply = client.get("/api/participants/" + "x" * 43)
     assert reply.status_code == 404 and reply.json()["detail"][0]["loc"] == ["token"]
@@ -112,6 +115,7 @@ def test_an_oversized_body_is_refused_with_413(client, settings):
     assert count(settings, Event) == 0
 
 
+@pytest.mark.slow
 def test_a_chunked_oversized_body_is_refused_too(client, settings):
     state = start(client)
 
@@ -130,6 +134,7 @@ def test_a_chunked_oversized_body_is_refused_too(client, settings):
     assert count(settings, Event) == 0
 
 
+@pytest.mark.slow
 def test_completion_needs_every_trial_then_gives_the_code_and_exports_tidy_rows(client, settings):
     state = start(client)
     early = client.post(f"/api/participants/{state['token']}/complete")
@@ -160,6 +165,7 @@ def test_completion_needs_every_trial_then_gives_the_code_and_exports_tidy_rows(
     assert rows[0]["shown_at"] == "2026-12-14T10:00:00.000Z" and rows[0]["rt_ms"] == 812.5
 
 
+@pytest.mark.slow
 def test_between_levels_are_assigned_to_the_least_filled_cell(client):
     groups = []
     for _ in range(4):
@@ -173,6 +179,7 @@ def test_between_levels_are_assigned_to_the_least_filled_cell(client):
     assert sorted(groups) == ["a", "a", "b", "b"]
 
 
+@pytest.mark.slow
 def test_events_are_stored(client, settings):
     state = start(client)
     reply = client.post(
@@ -185,6 +192,7 @@ def test_events_are_stored(client, settings):
     assert count(settings, Event) == 1
 
 
+@pytest.mark.slow
 def test_a_slider_value_must_lie_within_its_range(client):
     state = start(client, slug="slider-test")
     assert answer(client, state, 0, value=100.5).status_code == 422
@@ -192,6 +200,7 @@ def test_a_slider_value_must_lie_within_its_range(client):
     assert answer(client, state, 1, value=50, plays=4).status_code == 422  # max_plays is 3
 
 
+@pytest.mark.slow
 def test_clips_can_come_from_a_configured_base_url(settings):
     from fastapi.testclient import TestClient
     from perceptlab.server.http.app import create_app

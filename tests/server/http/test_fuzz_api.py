@@ -87,6 +87,7 @@ def fuzz(operation, app) -> Counter:
     return seen
 
 
+@pytest.mark.slow
 def test_no_input_makes_the_api_fail_with_a_5xx(fuzz_app):
     schema = schemathesis.openapi.from_asgi("/openapi.json", fuzz_app)
     operations = [result.ok() for result in schema.get_all_operations()]

@@ -33,6 +33,7 @@ clips: {dir: CLIPS}
 """
 
 
+@pytest.mark.slow
 def test_the_page_embeds_the_config_that_the_api_serves(client):
     page = client.get("/e/demo").text
     embedded = json.loads(EMBEDDED.search(page).group(1))
@@ -53,6 +54,7 @@ def test_an_mturk_design_names_its_preview_value(client):
     assert config["id_param"] == "workerId"
 
 
+@pytest.mark.slow
 def test_a_prolific_design_gives_the_page_its_no_consent_url(client):
     # The page sends someone who declines to this URL; it is made on the server only
     # (server/panels/protocols.py), never rebuilt by the page.

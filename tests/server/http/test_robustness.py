@@ -62,6 +62,7 @@ def test_a_likert_rating_is_an_integer_on_the_scale(client, value) -> None:
     assert _stored(client) == 0
 
 
+@pytest.mark.slow
 def test_a_likert_answer_is_exported_as_an_integer(client) -> None:
     state = _start(client)
     reply = client.post(f"/api/participants/{state['token']}/responses", json=_body(0, 6))
@@ -96,6 +97,7 @@ def _catch_index(client, token: str) -> int:
         )
 
 
+@pytest.mark.slow
 def test_a_removed_catch_trial_leaves_the_dashboard_up(database_url, experiments_dir, tmp_path):
     folder = tmp_path / "experiments"
     folder.mkdir()

@@ -193,6 +193,7 @@ def test_html_in_the_designs_markdown_is_shown_as_text(sqlite_url, experiments_d
     assert "<strong>bold</strong>" in page  # Markdown itself still renders
 
 
+@pytest.mark.slow
 def test_session_starts_are_rate_limited_per_address(sqlite_url, experiments_dir):
     app = secured_app(
         sqlite_url,

@@ -245,6 +245,7 @@ def take_part(client, panel: dict, *, played: bool = True, finish: bool = True) 
         assert client.post(f"/api/participants/{start['token']}/complete").is_success
 
 
+@pytest.mark.slow
 def test_review_is_a_dry_run_until_apply_then_approves_rejects_and_returns(
     fake, capsys, app_client
 ):
@@ -311,6 +312,7 @@ def test_review_is_a_dry_run_until_apply_then_approves_rejects_and_returns(
     assert len(fake.state.mutations()) == 4
 
 
+@pytest.mark.slow
 def test_review_can_ask_the_excluded_to_return_instead(fake, capsys, app_client):
     study = new_study(fake)
     unplayed = fake.state.add_submission(study, "pid-u")
@@ -323,6 +325,7 @@ def test_review_can_ask_the_excluded_to_return_instead(fake, capsys, app_client)
     assert unplayed["return_reasons"] == ["rated a clip that had not played to its end"]
 
 
+@pytest.mark.slow
 def test_review_of_an_unknown_experiment_is_an_error(fake, capsys, app_client):
     code, _, err = run(capsys, "review", "no-such-study", new_study(fake))
     assert code == 1 and "no experiment 'no-such-study'" in err

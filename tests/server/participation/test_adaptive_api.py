@@ -201,6 +201,7 @@ def run_session(
     return state_of(client, token)
 
 
+@pytest.mark.slow
 def test_two_interleaved_staircases_follow_their_rule_to_the_end(database_url, tmp_path):
     folder = site(tmp_path, two_staircases())
     with app_client(database_url, folder, render_workers=2) as client:
@@ -238,6 +239,7 @@ def test_two_interleaved_staircases_follow_their_rule_to_the_end(database_url, t
     assert min(played) > 1 and stored == pytest.approx(sum(played))
 
 
+@pytest.mark.slow
 def test_a_repeated_answer_and_twenty_concurrent_ones_create_one_next_trial(database_url, tmp_path):
     folder = site(tmp_path, two_staircases())
     with app_client(database_url, folder, render_workers=2) as client:
@@ -267,6 +269,7 @@ def test_a_repeated_answer_and_twenty_concurrent_ones_create_one_next_trial(data
         assert start(client, "stairs", "c" * 20)["trials"] == seen["trials"]
 
 
+@pytest.mark.slow
 def test_a_quest_session_runs_to_its_end(database_url, tmp_path):
     folder = site(tmp_path, one_quest())
     with app_client(database_url, folder, render_workers=2) as client:
@@ -322,6 +325,7 @@ def test_with_rendering_off_the_grid_built_offline_serves_the_same_clips(databas
         assert "not built and rendering is off" in gone.json()["detail"][0]["msg"]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("interleave", ["cycle"])
 def test_cycled_procedures_take_turns(sqlite_url, tmp_path, interleave):
     folder = site(tmp_path, two_staircases(interleave=interleave))
@@ -342,6 +346,7 @@ stimuli:
 """
 
 
+@pytest.mark.slow
 def test_rating_answers_after_adaptive_ones_on_the_same_connection_are_stored(
     database_url, tmp_path
 ):
@@ -360,6 +365,7 @@ def test_rating_answers_after_adaptive_ones_on_the_same_connection_are_stored(
         assert session.scalar(select(func.count()).select_from(Response)) == 5
 
 
+@pytest.mark.slow
 def test_a_clip_another_server_process_rendered_is_served_here(sqlite_url, tmp_path):
     folder = site(tmp_path, two_staircases())
     with (
@@ -371,6 +377,7 @@ def test_a_clip_another_server_process_rendered_is_served_here(sqlite_url, tmp_p
             assert other.get(url).status_code == 200
 
 
+@pytest.mark.slow
 def test_the_clips_the_next_trial_may_play_are_rendered_before_it_is_asked_for(
     sqlite_url, tmp_path
 ):
@@ -432,6 +439,7 @@ adaptive:
   procedures:""" + STAIRCASE.format(name="model", profile="model", start=8, down=1)
 
 
+@pytest.mark.slow
 def test_a_staircase_after_practice_and_fixed_pairs(database_url, tmp_path):
     folder = site(tmp_path, MIXED)
     build_design_clips(folder / "mixed.yaml")
@@ -498,6 +506,7 @@ def test_simulated_participants_run_adaptive_sessions_to_their_end(sqlite_url, t
     assert len(per_session) == 3 and all(row["procedure"] for row in rows)
 
 
+@pytest.mark.slow
 def test_a_design_edited_mid_session_keeps_the_started_sessions_procedures(database_url, tmp_path):
     # A session started on version 1 goes on by version 1's staircases after the design is
     # edited (other starts, other steps) and reloaded; a new participant starts on version 2.

@@ -36,6 +36,7 @@ def clip_name(client, file: str) -> str:
     return library.name(file)
 
 
+@pytest.mark.slow
 def test_a_choice_session_gives_two_real_clips_per_trial_in_the_order_shown(client, settings):
     state = start(client, SLUG)
     trials = state["trials"]
@@ -154,6 +155,7 @@ def test_a_known_participants_bad_choice_is_refused_too(client, settings, value)
     assert count(settings, Response) == 1
 
 
+@pytest.mark.slow
 def test_a_choice_designs_psych_ds_export_follows_its_rules(client, settings, tmp_path):
     state = start(client, SLUG)
     trials = stored_trials(settings, state["token"])

@@ -91,6 +91,7 @@ def test_pilot_sessions_are_absent_from_exports_and_analyses_by_default(
     assert counted == [{real_id}, {real_id, pilot_id}]
 
 
+@pytest.mark.slow
 def test_the_dashboard_report_analyses_pilots_only_on_demand(database_url, experiments_dir):
     with app_client(database_url, experiments_dir, admin_token=TOKEN) as client:
         for value in (2, 5):

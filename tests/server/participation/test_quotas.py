@@ -47,6 +47,7 @@ def completed_per_cell(client) -> Counter:
         return Counter(between["character"] for between in rows)
 
 
+@pytest.mark.slow
 def test_thirty_anonymous_starts_cannot_close_a_panel_study(client):
     refused = [begin(client, SLUG) for _ in range(30)]  # no PROLIFIC_PID
     assert {reply.status_code for reply in refused} == {403}
@@ -68,6 +69,7 @@ def test_thirty_anonymous_starts_cannot_close_a_panel_study(client):
     assert begin(client, SLUG, prolific=pid()).status_code == 200
 
 
+@pytest.mark.slow
 def test_a_quota_caps_completions(client):
     early = [started(client, SLUG, prolific=pid()) for _ in range(3)]  # one in each cell
     for state in early:

@@ -72,6 +72,7 @@ def test_several_within_factors_group_by_their_combination(export):
     assert set(frame["profile:site"]) == {"model:lab", "SL:lab"}
 
 
+@pytest.mark.slow
 def test_the_terminal_gets_the_order_bias_and_thresholds_tables(export, result):
     design, _ = export
     text = report_text(design, result, [{"participant": 7, "reason": "did not complete"}])
@@ -85,6 +86,7 @@ def test_the_terminal_gets_the_order_bias_and_thresholds_tables(export, result):
     assert "  7: did not complete" in text
 
 
+@pytest.mark.slow
 def test_json_and_html_hold_the_same_estimates(export, result):
     design, data = export
     tables = json.loads(report_json(result, []))

@@ -53,6 +53,7 @@ def _interval(runs: int, p: float, level: float = 0.999) -> tuple[float, float]:
     return binom.ppf(tail, runs, p) / runs, binom.isf(tail, runs, p) / runs
 
 
+@pytest.mark.slow
 def test_a_null_effect_at_two_participants_is_significant_at_the_rate_alpha(tmp_path):
     runs = 300
     design = load_design(_design(tmp_path, 0), check_files=False).design
@@ -63,6 +64,7 @@ def test_a_null_effect_at_two_participants_is_significant_at_the_rate_alpha(tmp_
     assert table.failed == {2: 0}
 
 
+@pytest.mark.slow
 def test_a_big_effect_at_a_large_n_has_power_near_one(tmp_path):
     runs = 100
     # head: +-25 (a 50-point difference); one participant's head difference has SD
@@ -75,6 +77,7 @@ def test_a_big_effect_at_a_large_n_has_power_near_one(tmp_path):
     assert low <= table.power["profile"][0] <= high  # the effect declared nowhere else
 
 
+@pytest.mark.slow
 def test_power_equals_the_paired_t_tests_exact_power(tmp_path):
     """head has two levels, so its F(1, N - 1) is the paired t test's t squared: its power is
     P(|T| > t_crit) with T noncentral t(N - 1, delta), delta = sqrt(N) * difference / SD of a

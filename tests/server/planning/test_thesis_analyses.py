@@ -97,6 +97,7 @@ def test_within_designs_give_df_from_their_size(name, effects, n):
     assert result["descriptives"]
 
 
+@pytest.mark.slow
 def test_pooled_error_designs_give_the_thesis_degrees_of_freedom():
     # Thesis Ch3 Exp1 (Table 3.1): F(1, 840) for every effect, 57 participants x 16 cells
     _, result = run("smile-linearity-head")
@@ -111,6 +112,7 @@ def test_pooled_error_designs_give_the_thesis_degrees_of_freedom():
     assert {(row["model"], row["df"]) for row in result["posthoc"]} == {("pooled", 420)}
 
 
+@pytest.mark.slow
 def test_smile_model_characters_is_a_trial_level_mixed_model_with_a_between_factor():
     _, result = run("smile-model-characters")
     assert result["meta"]["model"] == "mixed" and result["meta"]["random"] == ["participant"]
@@ -132,6 +134,7 @@ def test_smile_model_characters_is_a_trial_level_mixed_model_with_a_between_fact
     assert sorted(r["by"] for r in within) == [f"character={c}" for c in ("CP", "KB", "SD")]
 
 
+@pytest.mark.slow
 def test_smile_linearity_nohead_crosses_participants_and_clips():
     design, result = run("smile-linearity-nohead")
     assert design.target_participants == 61

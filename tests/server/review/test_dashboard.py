@@ -58,6 +58,7 @@ def test_nothing_is_shown_without_the_token(admin_client):
     assert "perceptlab_admin" not in refused.cookies
 
 
+@pytest.mark.slow
 def test_progress_per_between_cell_exports_and_report_behind_the_token(admin_client):
     for _ in range(3):
         take_part(admin_client, "assign-test")

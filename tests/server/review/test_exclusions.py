@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import uuid
 
+import pytest
 from perceptlab.server.review.exclusions import screened_data
 from perceptlab.server.store.models import Participant, Response, Trial
 from sqlalchemy import func, select
@@ -47,6 +48,7 @@ def take_part(client, *, agent, catch=1, rt=800, ratings=GOOD, played=True, fini
     return number
 
 
+@pytest.mark.slow
 def test_each_rule_excludes_with_its_reason_and_keeps_the_rest(client):
     good = take_part(client, agent="browser-good")
     catch = take_part(client, agent="browser-catch", catch=7)
@@ -71,6 +73,7 @@ def test_each_rule_excludes_with_its_reason_and_keeps_the_rest(client):
     assert stored == 7 * 5  # every response is still stored
 
 
+@pytest.mark.slow
 def test_a_catch_trial_is_placed_among_the_main_trials_and_exported(client):
     start = client.post("/api/e/quality-test/participants", json={"client_id": "c-1"}).json()
     stimuli = stored_stimuli(client, start["token"])

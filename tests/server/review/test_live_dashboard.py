@@ -53,6 +53,7 @@ def logged_in(client) -> str:
     return re.search(r'data-csrf="([0-9a-f]{64})"', page.text).group(1)
 
 
+@pytest.mark.slow
 def test_a_row_per_participant_with_progress_heartbeat_and_code(database_url, experiments_dir):
     with app_client(database_url, experiments_dir, admin_token=TOKEN) as client:
         quiet = started(client, "demo")
@@ -86,6 +87,7 @@ def test_a_row_per_participant_with_progress_heartbeat_and_code(database_url, ex
         assert client.get("/admin/e/demo/participants").status_code == 401
 
 
+@pytest.mark.slow
 def test_a_decision_is_stored_with_its_reason_and_followed(database_url, experiments_dir):
     with app_client(database_url, experiments_dir, admin_token=TOKEN) as client:
         kept, doubtful, unfinished = (started(client, "demo") for _ in range(3))
@@ -153,6 +155,7 @@ def test_a_decision_is_stored_with_its_reason_and_followed(database_url, experim
         assert unknown.status_code == 422 and unknown.json()["detail"][0]["loc"] == ["participant"]
 
 
+@pytest.mark.slow
 def test_paused_and_closed_studies_refuse_new_participants_and_let_started_ones_finish(
     database_url, experiments_dir
 ):

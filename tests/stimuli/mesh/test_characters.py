@@ -15,6 +15,7 @@ from perceptlab.stimuli.schematic.head import HEADS, Pose, SmileFace, project
 render_smile = MODELS["smile"]
 
 
+@pytest.mark.slow
 def test_each_character_has_its_own_blendshapes() -> None:
     sd, kb, cp = (character_blendshapes(name) for name in ("SD", "KB", "CP"))
     # SD and KB from their own recordings (Ch4 §4.3.2), CP sculpted (§4.3.3, Figure 4.9).
@@ -31,6 +32,7 @@ def test_each_character_has_its_own_blendshapes() -> None:
     assert (peak[2, 1] - peak[3, 1]) - (neutral[2, 1] - neutral[3, 1]) > 5
 
 
+@pytest.mark.slow
 def test_one_model_smile_on_three_faces_same_motion_different_geometry() -> None:
     clips = {
         name: render_smile(

@@ -49,6 +49,7 @@ def _pitch(tmp_path: Path, rows: list[dict[str, str]]) -> dict[str, np.ndarray]:
     return {s: read_curve_csv(tmp_path / r["curve"])["head_pitch_deg"] for s, r in built.items()}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("sample", ["1", "3"])
 def test_the_four_space_time_conditions_of_a_recording_share_one_head_track(
     tmp_path: Path, sample: str
@@ -69,6 +70,7 @@ def test_the_four_space_time_conditions_of_a_recording_share_one_head_track(
         assert np.abs(other - tracks[0]).max() < 0.01
 
 
+@pytest.mark.slow
 def test_model_and_ease_twins_share_the_model_profiles_head_track(tmp_path: Path) -> None:
     rows = [r for r in _rows("smile-model") if r["make.head_motion"] == "with"]
     twins = [r for r in rows if r["make.smile_type"] in ("model", "ease")]
@@ -84,6 +86,7 @@ def test_model_and_ease_twins_share_the_model_profiles_head_track(tmp_path: Path
         assert np.abs(a).max() > 5 and np.abs(a - b).max() < 0.01
 
 
+@pytest.mark.slow
 def test_ch4_exp2_tracks_follow_the_model_sample_not_the_character_or_type(tmp_path: Path) -> None:
     rows = [r for r in _rows("smile-model-characters") if r["make.sample"] == "5"]
     assert len(rows) == 6  # 3 characters × model/ease
@@ -92,6 +95,7 @@ def test_ch4_exp2_tracks_follow_the_model_sample_not_the_character_or_type(tmp_p
         assert np.abs(other - tracks[0]).max() < 0.01
 
 
+@pytest.mark.slow
 def test_different_recordings_and_samples_get_different_tracks(tmp_path: Path) -> None:
     specs = [
         ClipSpec(f"s{k}", f"s{k}.mp4", {}, {"model": "smile", "smile_type": "model", "sample": k})

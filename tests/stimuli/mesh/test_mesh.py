@@ -234,6 +234,7 @@ def test_smile_view_keeps_the_whole_head_in_frame_at_the_thesis_pitch(name: str)
         assert y.min() > 0 and y.max() < cam.height, (lower, upper)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("character,blur", [("photoreal", "blur"), ("cartoon", "none")])
 def test_blink_clip_eye_area_follows_the_blink_curve(tmp_path: Path, character, blur) -> None:
     make = {"model": "blink", "profile": "model", "duration_frames": 11, "blur": blur}
@@ -273,6 +274,7 @@ def _mouth_corner(
     return c0 + x, r0 + y + 0.5
 
 
+@pytest.mark.slow
 def test_smile_clip_mouth_corner_follows_the_markers_curve(tmp_path: Path) -> None:
     rec = next(s for s in smile_data() if s.smile == "KB_p1")  # mouth corner moves 14.5 mm
     make = {

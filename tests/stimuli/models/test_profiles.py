@@ -30,6 +30,7 @@ def test_linear_profiles_symmetric_and_asymmetric() -> None:
         linear_profile(2)
 
 
+@pytest.mark.slow
 @settings(max_examples=40, deadline=None)
 @given(n=st.integers(5, 200), frac=st.floats(0.1, 0.9))
 def test_ease_passes_through_keys_with_zero_slope_at_both_ends_of_each_phase(

@@ -37,6 +37,7 @@ def _specs(make_b: dict | None = None) -> list[ClipSpec]:
     ]
 
 
+@pytest.mark.slow
 def test_placeholder_clips_are_valid_video_with_manifest(tmp_path: Path) -> None:
     manifest = build_clips(_specs(), tmp_path, progress=False)
     assert manifest == tmp_path / "manifest.csv"
@@ -98,6 +99,7 @@ def test_rebuild_is_incremental(tmp_path: Path) -> None:
     assert imageio_ffmpeg.count_frames_and_secs(str(a))[0] == 36
 
 
+@pytest.mark.slow
 def test_different_render_parameters_rerender(tmp_path: Path) -> None:
     build_clips(_specs(), tmp_path, progress=False)
     build_clips(_specs(), tmp_path, fps=60, width=160, height=120, progress=False)
@@ -129,6 +131,7 @@ def test_bad_keys_are_rejected_before_anything_renders(tmp_path: Path) -> None:
     assert not (tmp_path / "ok.mp4").exists()
 
 
+@pytest.mark.slow
 def test_progress_in_a_log_is_a_few_plain_lines(tmp_path: Path, capsys) -> None:
     # stderr captured by pytest is not a terminal, as in a CI log: no carriage-return redraws.
     specs = [ClipSpec(f"p{i}", f"p{i}.mp4", {}, {}) for i in range(25)]

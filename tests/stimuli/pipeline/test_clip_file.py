@@ -63,6 +63,7 @@ def test_other_durations_are_rejected_naming_the_stimulus_and_key(value):
         )
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "make",
     [

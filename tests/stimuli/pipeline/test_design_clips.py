@@ -84,6 +84,7 @@ def test_blink_designs_show_the_inter_ocular_distance_at_6_cm(name: str) -> None
     assert cal.clip_width_cm * INTEROCULAR_FRACTION == pytest.approx(6.0, abs=0.005)
 
 
+@pytest.mark.slow
 def test_the_pretest_says_its_clips_are_stand_ins_and_takes_your_own_videos(tmp_path) -> None:
     d = design("smile-video-pretest")
     assert "stand-in" in d.title and "stand-in" in d.description

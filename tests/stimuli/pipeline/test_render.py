@@ -52,6 +52,7 @@ def test_blink_clip_shows_a_blink_of_exactly_its_duration(tmp_path: Path, durati
     assert change[int(np.argmax(curve["blink"]))] > 10 * max(change[:10].max(), 0.1)
 
 
+@pytest.mark.slow
 def test_motion_blur_averages_subframes(tmp_path: Path) -> None:
     specs = [
         ClipSpec(
@@ -71,6 +72,7 @@ def test_motion_blur_averages_subframes(tmp_path: Path) -> None:
     assert np.abs(a[0].astype(int) - b[0]).mean() < 0.3  # open frames agree up to the codec
 
 
+@pytest.mark.slow
 def test_smile_clips_webm_and_mp4_with_and_without_head_motion(tmp_path: Path) -> None:
     specs = [
         ClipSpec(
@@ -123,6 +125,7 @@ def test_bad_make_values_name_stimulus_and_key(tmp_path: Path) -> None:
             build_clips([ClipSpec("bad", "bad.mp4", {}, make)], tmp_path, progress=False)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("csv_path", sorted(EXPERIMENTS.glob("*.csv")), ids=lambda p: p.stem)
 def test_every_experiment_list_renders(tmp_path: Path, csv_path: Path) -> None:
     # The make.* columns of each thesis design must name a model and valid keys: render the
@@ -140,6 +143,7 @@ def test_every_experiment_list_renders(tmp_path: Path, csv_path: Path) -> None:
     assert len(_rows(manifest)) == 2
 
 
+@pytest.mark.slow
 def test_plot_families_writes_the_figures(tmp_path: Path) -> None:
     from perceptlab.stimuli.models.plot import plot_families
 
@@ -154,6 +158,7 @@ def test_plot_families_writes_the_figures(tmp_path: Path) -> None:
         assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and p.stat().st_size > 10_000
 
 
+@pytest.mark.slow
 def test_stimuli_plot_draws_a_single_clips_smile_and_head_curves(tmp_path: Path, capsys) -> None:
     from perceptlab.server.cli import main
 

@@ -37,6 +37,7 @@ def _mixed() -> list[ClipSpec]:
     ]
 
 
+@pytest.mark.slow
 def test_a_parallel_build_gives_the_serial_builds_bytes(tmp_path: Path) -> None:
     specs = _mixed()
     serial = build_clips(specs, tmp_path / "serial", width=64, height=48, progress=False, jobs=1)
@@ -65,6 +66,7 @@ def pid_model(monkeypatch):
     monkeypatch.setitem(render.MODELS, "pid", _pid_model)
 
 
+@pytest.mark.slow
 def test_jobs_renders_on_that_many_worker_processes_and_1_in_this_one(tmp_path, pid_model):
     specs = [ClipSpec(f"c{i}", f"c{i}.mp4", {}, {"model": "pid"}) for i in range(8)]
 
