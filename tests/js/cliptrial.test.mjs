@@ -3,7 +3,7 @@
 // answer, and ends once, with the data it declares, or with null when the page stops it.
 
 import assert from "node:assert/strict";
-import { test } from "node:test";
+import { afterEach, beforeEach, mock, test } from "node:test";
 import { info as choiceInfo, runChoice } from "../../web/static/choice.js";
 import { mayPlay } from "../../web/static/cliptrial.js";
 import { t } from "../../web/static/messages.js";
@@ -48,11 +48,14 @@ const PARAMS = {
   index: 3,
   clip_urls: ["/clips/a.mp4", "/clips/b.mp4"],
   progress: "Trial 4 of 10",
-  choice: { question: "Which one?", presentation: "sequential", gap_ms: 0 },
+  choice: { question: "Which one?", presentation: "sequential", gap_ms: 500 },
   playback: { self_initiated: true, start_key: "Space", replays: false, max_plays: 1 },
   clip_width_px: null,
   notice: "",
 };
+beforeEach(() => mock.timers.enable({ apis: ["setTimeout"] }));
+afterEach(() => mock.timers.reset());
+
 const key = (document, name) =>
   document.dispatchEvent({ type: "keydown", key: name, preventDefault() {} });
 
@@ -78,6 +81,10 @@ test("loaded, played on the start key, answered once: the data it declares", asy
   assert.equal(document.body.dataset.phase, "playing");
   assert.equal(prompt.textContent, t("choice.playing_first"));
   end(videos[0]);
+  await idle();
+  assert.equal(prompt.textContent, "", "the blank gap between the clips");
+  assert.ok(videos.every((video) => video.classList.contains("off")));
+  mock.timers.tick(500);
   await idle();
   assert.equal(prompt.textContent, t("choice.playing_second"));
   end(videos[1]);
