@@ -85,6 +85,7 @@ def test_the_wheel_holds_one_top_level_package_and_its_data(wheel) -> None:
     assert tops == {"perceptlab"}
     for data in [
         "perceptlab/web/templates/experiment.html",
+        "perceptlab/web/static/main.js",
         "perceptlab/web/static/session.js",
         "perceptlab/web/static/style.css",
         "perceptlab/stimuli/data/eyelid_synthetic.csv.gz",

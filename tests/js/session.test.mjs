@@ -126,12 +126,10 @@ test("declining on Prolific goes back with the no-consent code from the page con
   assert.equal(server.requests.length, 0);
 });
 
-test("the no-consent URL: the config's, else none; a config without the key yet", () => {
+test("the no-consent URL: the config's, else none", () => {
   const url = "https://app.prolific.com/submissions/complete?cc=N";
   assert.equal(noConsentUrl(pageConfig({ recruitment: "prolific", no_consent_url: url })), url);
   assert.equal(noConsentUrl(pageConfig({ recruitment: "prolific", no_consent_url: null })), null);
-  const older = pageConfig({ recruitment: "prolific", no_consent_code: "N" });
-  assert.equal(noConsentUrl(older), url);
   assert.equal(noConsentUrl(pageConfig({ recruitment: "mturk", no_consent_code: "N" })), null);
 });
 

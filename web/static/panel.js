@@ -6,13 +6,9 @@ import { t } from "./messages.js";
 
 // Where someone who declines goes: the config's `no_consent_url` (Prolific's completion URL with
 // the design's no-consent code), null when the design has none.
+// The server makes the URL (server/panels/protocols.py); the page never writes a panel's URL.
 export function noConsentUrl(config) {
-  if (config.no_consent_url !== undefined) return config.no_consent_url;
-  // A server that does not send `no_consent_url` yet: the URL of server/panels/protocols.py's
-  // PROLIFIC_COMPLETE. (Remove once every served config has the key.)
-  const code = config.no_consent_code;
-  if (config.recruitment !== "prolific" || !code) return null;
-  return `https://app.prolific.com/submissions/complete?cc=${encodeURIComponent(code)}`;
+  return config.no_consent_url ?? null;
 }
 
 // The panel's way back on `screen` for someone who declines (`declined`) or withdraws: with a

@@ -189,7 +189,7 @@ def test_html_in_the_designs_markdown_is_shown_as_text(sqlite_url, experiments_d
     assert 'href="javascript:' not in page
     assert "&lt;script&gt;alert('consent')&lt;/script&gt;" in page
     assert "XSS &lt;script&gt;alert(&#39;title&#39;)&lt;/script&gt;" in page  # the title too
-    assert page.count("<script") == 2  # the config (whose JSON escapes `<`) and session.js
+    assert page.count("<script") == 2  # the config (whose JSON escapes `<`) and main.js
     assert "<strong>bold</strong>" in page  # Markdown itself still renders
 
 
