@@ -98,6 +98,7 @@ def test_concurrent_requests_for_one_file_render_it_once(tmp_path, renderer):
     assert renderer.rendered - before == 1
 
 
+@pytest.mark.slow
 def test_two_server_processes_rendering_one_clip_at_once_agree(tmp_path, renderer):
     make = {"model": "blink", "profile": "SL-ease", "duration_frames": 12.5}
     file = clip_file(make, CLIPS)

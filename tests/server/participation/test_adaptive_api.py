@@ -458,6 +458,7 @@ def test_a_staircase_after_practice_and_fixed_pairs(database_url, tmp_path):
     assert final["completed"] is True
 
 
+@pytest.mark.slow
 def test_clips_not_ready_are_answered_retry_and_the_start_resumed(
     sqlite_url, tmp_path, monkeypatch
 ):

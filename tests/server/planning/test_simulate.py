@@ -58,6 +58,7 @@ def test_an_unknown_experiment_is_refused_at_once(live_server):
         asyncio.run(simulate(live_server.url, "no-such-study", 1, 1))
 
 
+@pytest.mark.slow
 def test_a_server_that_never_answers_ends_at_the_deadline():
     started = time.monotonic()
     with pytest.raises(DeadlineReached):
