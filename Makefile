@@ -6,13 +6,32 @@ INSTALLED := $(VENV)/.installed
 HOST ?= 127.0.0.1
 PORT ?= 8000
 
-.PHONY: run test install clips demo-clips db system-deps node-deps lint bench clean
+.PHONY: run test test-fast test-js install clips demo-clips db system-deps node-deps lint bench clean
 
 run: install demo-clips db
 	$(BIN)/perceptlab serve --host $(HOST) --port $(PORT) --experiments experiments
 
+# The whole suite, as CI runs it (.ci/run): the page's unit tests in Node, then every Python test
+# on every core (pytest-xdist; a module's tests stay on one worker, so a module's fixtures,
+# such as its Chromium, start once). PYTEST_WORKERS=0 runs them in this one process.
+PYTEST_WORKERS ?= auto
+XDIST = -n $(PYTEST_WORKERS) --dist loadfile
 test: install system-deps node-deps
-	$(BIN)/python -m pytest $(PYTEST_ARGS)
+	npm test
+	$(BIN)/python -m pytest $(XDIST) $(PYTEST_ARGS)
+
+# SQLite only, no browser, no server or command-line processes, nothing that costs seconds by
+# itself: a few minutes on two cores. The markers are set in tests/conftest.py and the test
+# modules; the page's unit tests run too when node is here.
+FAST := not browser and not postgres and not slow
+test-fast: install
+	$(BIN)/python -m pytest $(XDIST) -m "$(FAST)" $(PYTEST_ARGS)
+	@if command -v node >/dev/null && command -v npm >/dev/null; then npm test; \
+	else echo "note: node is missing: the page's unit tests (make test-js) did not run"; fi
+
+# The page's unit tests (tests/js) in Node's test runner.
+test-js: node-deps
+	npm test
 
 install: $(INSTALLED)
 
