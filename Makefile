@@ -6,7 +6,7 @@ INSTALLED := $(VENV)/.installed
 HOST ?= 127.0.0.1
 PORT ?= 8000
 
-.PHONY: run test test-fast test-js install clips demo-clips db system-deps node-deps lint bench clean
+.PHONY: run test test-fast test-js docs install clips demo-clips db system-deps node-deps lint bench clean
 
 run: install demo-clips db
 	$(BIN)/perceptlab serve --host $(HOST) --port $(PORT) --experiments experiments
@@ -38,9 +38,9 @@ install: $(INSTALLED)
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
 
-$(INSTALLED): pyproject.toml | $(BIN)/python
+$(INSTALLED): pyproject.toml setup.py | $(BIN)/python
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[test]'
+	$(BIN)/python -m pip install --quiet -e '.[test,docs]'
 	touch $@
 
 demo-clips: install
@@ -73,11 +73,20 @@ system-deps:
 		apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq $$missing; \
 	else echo "note: missing$$missing; their tests will be skipped (apt-get install$$missing)"; fi
 
-LINTED := perceptlab server analysis stimuli migrations tests bench
+LINTED := perceptlab server analysis stimuli migrations tests bench docs setup.py
 
-lint: install
+# Python (ruff, mypy over analysis, server/design and server/store: [tool.mypy]), the page
+# (eslint, prettier: package.json) and the documentation, built strictly.
+lint: install node-deps
 	$(BIN)/ruff format --check $(LINTED)
 	$(BIN)/ruff check $(LINTED)
+	$(BIN)/mypy
+	npm run lint
+	$(MAKE) docs
+
+# The documentation site (docs/, mkdocs.yml) in site/; the reference is written from the code.
+docs: install
+	NO_MKDOCS_2_WARNING=1 DISABLE_MKDOCS_2_WARNING=true $(BIN)/mkdocs build --strict --quiet
 
 bench: install
 	$(BIN)/python bench/server.py

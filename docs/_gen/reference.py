@@ -134,10 +134,14 @@ def _argument_rows(parser: argparse.ArgumentParser) -> list[str]:
         if action.option_strings:
             metavar = ""
             if action.nargs != 0:
-                metavar = " " + formatter._format_args(action, formatter._get_default_metavar_for_optional(action))
+                metavar = " " + formatter._format_args(
+                    action, formatter._get_default_metavar_for_optional(action)
+                )
             name = ", ".join(f"{option}{metavar}" for option in action.option_strings)
         else:
-            name = formatter._format_args(action, formatter._get_default_metavar_for_positional(action))
+            name = formatter._format_args(
+                action, formatter._get_default_metavar_for_positional(action)
+            )
         help_text = formatter._expand_help(action) if action.help else ""
         facts = []
         if action.choices is not None and not isinstance(action.choices, dict):
@@ -371,7 +375,7 @@ def settings_page() -> str:
         source_note(f"`{where}.Settings`"),
         "The server and every command read these once from the environment (and from a "
         "`.env` file in the working folder, if there is one). Lists are written as JSON, e.g. "
-        '`PERCEPTLAB_FRAME_ANCESTORS=\'["https://worker.mturk.com"]\'`.\n\n'
+        "`PERCEPTLAB_FRAME_ANCESTORS='[\"https://worker.mturk.com\"]'`.\n\n"
         "| variable | type | default | meaning |\n|---|---|---|---|\n",
     ]
     for name, field in settings.model_fields.items():
@@ -382,8 +386,11 @@ def settings_page() -> str:
         annotation = field.annotation
         kind = annotation.__name__ if isinstance(annotation, type) else str(annotation)
         kind = kind.replace("typing.", "").replace("pathlib.", "")
-        facts = [f"{type(m).__name__.lower()} {getattr(m, type(m).__name__.lower(), '')}"
-                 for m in field.metadata if type(m).__name__ in ("Ge", "Gt", "Le", "Lt")]
+        facts = [
+            f"{type(m).__name__.lower()} {getattr(m, type(m).__name__.lower(), '')}"
+            for m in field.metadata
+            if type(m).__name__ in ("Ge", "Gt", "Le", "Lt")
+        ]
         symbols = {"ge": "≥", "gt": ">", "le": "≤", "lt": "<"}
         facts = [f"{symbols[f.split()[0]]} {f.split()[1]}" for f in facts]
         meaning = md(field.description)
@@ -409,7 +416,9 @@ def analysis_page() -> str:
     analysis = importlib.import_module("perceptlab.analysis")
     out = [
         "# perceptlab.analysis\n\n",
-        source_note("the docstrings of the names in `perceptlab.analysis.__all__`, by mkdocstrings"),
+        source_note(
+            "the docstrings of the names in `perceptlab.analysis.__all__`, by mkdocstrings"
+        ),
         "Import every name below from the package, e.g. `from perceptlab.analysis import "
         "rm_anova` (the names load on first use). How the tests and the statistics are "
         "chosen is under [Statistics](../explanation/statistics.md); "
@@ -479,7 +488,9 @@ def api_page() -> str:
             for status, answer in reply.items():
                 if status.startswith("2"):
                     content = answer.get("content", {}).get("application/json")
-                    shape = _type(content["schema"]).replace("(#", "(#shape-") if content else "no body"
+                    shape = (
+                        _type(content["schema"]).replace("(#", "(#shape-") if content else "no body"
+                    )
                     section.append(f"Reply {status}: {shape}.\n\n")
             sections.append("".join(section))
     out.append("\n## Requests\n\n")
