@@ -13,12 +13,14 @@ run: install demo-clips db
 
 # The whole suite, as CI runs it (.ci/run): the page's unit tests in Node, then every Python test
 # on every core (pytest-xdist; a module's tests stay on one worker, so a module's fixtures,
-# such as its Chromium, start once). PYTEST_WORKERS=0 runs them in this one process.
+# such as its Chromium, start once), then alone the few that time a load of their own (marker
+# serial). PYTEST_WORKERS=0 runs the first part in this one process.
 PYTEST_WORKERS ?= auto
 XDIST = -n $(PYTEST_WORKERS) --dist loadfile
 test: install system-deps node-deps
 	npm test
-	$(BIN)/python -m pytest $(XDIST) $(PYTEST_ARGS)
+	$(BIN)/python -m pytest $(XDIST) -m "not serial" $(PYTEST_ARGS)
+	$(BIN)/python -m pytest -m serial $(PYTEST_ARGS)
 
 # SQLite only, no browser, no server or command-line processes, nothing that costs seconds by
 # itself: a few minutes on two cores. The markers are set in tests/conftest.py and the test

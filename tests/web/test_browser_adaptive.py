@@ -199,6 +199,7 @@ FETCHED = """window.__fetches.map(([method, url, start, end]) => {
 
 
 @pytest.mark.postgres  # busy_server is on PostgreSQL when one is reachable
+@pytest.mark.serial  # the waits are those of its own 20 sessions, not of another test's load
 def test_twenty_concurrent_adaptive_sessions_wait_at_most_a_second_for_their_clips(
     browser, busy_server
 ):

@@ -17,7 +17,8 @@ import httpx
 import pytest
 from helpers.servers import LiveServer
 
-pytestmark = pytest.mark.slow  # `perceptlab serve` in a subprocess
+# `perceptlab serve` in a subprocess; its latencies are its own load's
+pytestmark = [pytest.mark.slow, pytest.mark.serial]
 
 BURST = 100
 STALL_S = 45  # two 30 s pool timeouts back to back would exceed this; a healthy burst takes ~1 s

@@ -19,7 +19,8 @@ from perceptlab.server.store.db import make_engine
 from sqlalchemy import text
 from sqlalchemy.engine import Engine
 
-pytestmark = pytest.mark.slow  # `perceptlab serve` in a subprocess, killed and restarted
+# `perceptlab serve` in a subprocess, killed and restarted; its latencies are its own load's
+pytestmark = [pytest.mark.slow, pytest.mark.serial]
 
 PARTICIPANTS, CONCURRENCY, TRIALS = 30, 15, 48
 SLUG = "load-48"
