@@ -108,6 +108,9 @@ class ParticipantPublic(BaseModel):
     # created so far, and the session has at most `max_trials` (progress says "of at most").
     adaptive: bool = False
     max_trials: int | None = None
+    # How often the clips of trial `next_index` played, as the page reported it (`played`
+    # events): a reload opens that trial's answer without playing its clips again.
+    due_plays: int = 0
 
 
 class ResponseCreate(Input):

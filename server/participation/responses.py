@@ -363,6 +363,31 @@ def calibrate(session: Session, participant: Participant, sent: CalibrationCreat
     session.commit()
 
 
+# The event the page records each time a trial's clips have played to their end.
+PLAYED = "played"
+
+
+def plays_seen(
+    session: Session, participant: Participant, design: Design, index: int | None
+) -> int:
+    """How often the clips of trial `index` played, as the page's `played` events say: the
+    highest count one reports (an event sent again after a lost reply is stored twice), at most
+    as many as the design allows; 0 for no trial."""
+    if index is None:
+        return 0
+    details = session.scalars(
+        select(Event.detail).where(
+            Event.participant_id == participant.id,
+            Event.trial_index == index,
+            Event.kind == PLAYED,
+        )
+    ).all()
+    counts = [d.get("plays") for d in details if isinstance(d, dict)]
+    seen = max((n for n in counts if type(n) is int and n > 0), default=0)
+    playback = design.playback
+    return min(seen, playback.max_plays if playback.replays else 1)
+
+
 def add_event(session: Session, participant: Participant, sent: EventCreate) -> None:
     session.add(
         Event(

@@ -18,12 +18,13 @@ export const info = {
     playback: "the design's playback: {self_initiated, start_key, replays, max_plays}",
     clip_width_px: "a clip's width on the screen in CSS pixels, or null for its own size",
     notice: "a message shown until the answer, e.g. why an earlier answer was not stored",
+    played: "what the pair played before this run of the trial (plays.js), or null",
   },
   // The same recorded fields as a rating trial (the session adds the idempotency key).
   data: {
     trial_index: "the trial's index",
     value: "the position chosen: 1 (the clip shown first) or 2 (the clip shown second)",
-    rt_ms: "from the moment answering opened (the second clip ended) to the answer",
+    rt_ms: "from the moment answering first opened (the second clip ended) to the answer",
     plays: "how often the pair was played",
     play_delay_ms: "key press to the first clip's first frame on screen, first play",
     dropped_frames: "frames the browser dropped while playing both clips (null if unknown)",
@@ -108,11 +109,11 @@ class ChoiceTrial extends ClipTrial {
     }
     if (this.ended) return;
     this.played();
-    this.opened();
+    this.openAnswer();
   }
 
   // Both clips have played: answering opens.
-  opened() {
+  openAnswer() {
     this.show([]);
     this.phase("answering");
     this.setAnswerable(true);

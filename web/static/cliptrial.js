@@ -5,27 +5,32 @@
 //
 // The base fetches the clips whole (retrying until they load), decodes them to their first frame,
 // says how to play them (or plays them at once, as the design says), decides whether a play may
-// start, measures the first play's delay and the frames dropped, and times the answer.
+// start, measures the first play's delay and the frames dropped, and times the answer. A trial
+// whose clips already played (`played`: the withdraw dialog or a reload stopped it after a play)
+// opens its answer at once, as it was (plays.js).
 
 import { isTouch } from "./device.js";
 import { t } from "./messages.js";
+import { playRecord, sinceOpened } from "./plays.js";
 
 const RELOAD_CLIP_MS = 3000;
 
 // A trial type as the timeline runs it: `info`, `run(display, params, options)`, the parameters
 // it takes from the page config for one trial of the schedule (`parameters(trial, config)`, beside
-// those every clip trial takes: index, progress, playback, clip_width_px, notice) and the clips
-// of a trial (`clipsOf(trial)`, fetched ahead).
+// those every clip trial takes: index, progress, playback, clip_width_px, notice, played) and the
+// clips of a trial (`clipsOf(trial)`, fetched ahead).
 export function clipTrialType(info, Type, { parameters, clipsOf }) {
   const run = (display, params, options) => runClipTrial(Type, display, params, options);
   return { info, run, parameters, clipsOf };
 }
 
 // Resolves to the trial's data once answered, or to null if `signal` aborts it first.
-export function runClipTrial(Type, display, params, { clips, onEvent = () => {}, signal } = {}) {
+// `onPlayed(record)` is told each completed play (plays.js's record).
+export function runClipTrial(Type, display, params, options = {}) {
+  const { clips, onEvent = () => {}, onPlayed = () => {}, signal } = options;
   return new Promise((resolve) => {
     if (signal?.aborted) return resolve(null);
-    const trial = new Type(display, params, { clips, onEvent }, resolve);
+    const trial = new Type(display, params, { clips, onEvent, onPlayed }, resolve);
     signal?.addEventListener("abort", () => trial.end(null), { once: true });
     trial.start();
   });
@@ -54,13 +59,13 @@ export const droppedOf = (video) => video.getVideoPlaybackQuality?.().droppedVid
 export class ClipTrial {
   // `texts`: the catalog's prefix of the type's prompts ("trial", "choice"); `videos`: the ids of
   // its video elements, one for each of `urls`, its clips.
-  constructor(display, params, { clips, onEvent }, resolve, { texts, videos, urls }) {
+  constructor(display, params, { clips, onEvent, onPlayed }, resolve, { texts, videos, urls }) {
     this.el = (id) => display.querySelector(`#${id}`);
     this.doc = display.ownerDocument;
     this.videos = videos.map(this.el);
     this.prompt = this.el("prompt");
     this.notice = this.el("notice");
-    Object.assign(this, { params, clips, onEvent, resolve, texts, urls });
+    Object.assign(this, { params, clips, onEvent, onPlayed, resolve, texts, urls });
     this.plays = 0;
     this.playing = this.open = this.answered = this.ended = false;
     this.timers = new Set();
@@ -108,6 +113,7 @@ export class ClipTrial {
       if (this.ended) return;
     }
     if (this.ended) return;
+    if (this.params.played) return this.reopen(this.params.played);
     this.shownAt = new Date().toISOString();
     const { self_initiated: selfInitiated, start_key: key } = this.params.playback;
     const play = this.touch()
@@ -165,10 +171,25 @@ export class ClipTrial {
   played() {
     this.playing = false;
     this.droppedFrames = (this.droppedFrames ?? 0) + this.dropped() - this.droppedBefore;
-    if (this.open) return;
+    if (!this.open) {
+      this.open = true;
+      this.enabledPerf = performance.now();
+      this.enabledAt = new Date().toISOString();
+    }
+    this.onPlayed(playRecord(this));
+  }
+
+  // The clips played before this run of the trial (`before`, plays.js's record): no play again
+  // unless the design allows one more, and the answer is timed from when it first opened.
+  reopen(before) {
+    this.plays = before.plays;
+    this.shownAt = before.shown_at ?? new Date().toISOString();
+    this.playDelayMs = before.play_delay_ms ?? undefined;
+    this.droppedFrames = before.dropped_frames ?? undefined;
     this.open = true;
-    this.enabledPerf = performance.now();
-    this.enabledAt = new Date().toISOString();
+    this.enabledPerf = performance.now() - sinceOpened(before);
+    this.enabledAt = before.rating_enabled_at ?? new Date().toISOString();
+    this.openAnswer();
   }
 
   // The one way a trial ends with an answer: `value` (and the type's `extra` fields) with what
@@ -194,6 +215,8 @@ export class ClipTrial {
   // The type closes its answer (`close`), then the clips are let go and the trial resolves.
   end(data) {
     if (this.ended) return;
+    // Stopped in the middle of a play: that play is not counted (the trial starts it again).
+    if (this.playing && data === null) this.onEvent("play_cut", { plays: this.plays - 1 });
     this.ended = true;
     for (const timer of this.timers) clearTimeout(timer);
     for (const [target, type, listener] of this.listeners) {
@@ -205,6 +228,9 @@ export class ClipTrial {
     for (const url of this.urls) this.clips.release(url);
     this.resolve(data);
   }
+
+  // The type opens its answer (the clips have played).
+  openAnswer() {}
 
   close() {}
 }

@@ -14,7 +14,7 @@ import { Session } from "./session.js";
 import { agree, beginTrials, decline, start } from "./start.js";
 import { openStorage } from "./storage.js";
 import { runTrialAt } from "./timeline.js";
-import { askWithdraw, cancelWithdraw, confirmWithdraw } from "./withdrawal.js";
+import { askWithdraw, cancelWithdraw, confirmWithdraw, onWithdrawKey } from "./withdrawal.js";
 
 const config = JSON.parse(document.getElementById("config").textContent);
 useMessages(config.messages);
@@ -64,6 +64,7 @@ $("consent-agree").addEventListener("click", () => agree(session));
 $("instructions-start").addEventListener("click", () => beginTrials(session));
 $("interlude-continue").addEventListener("click", () => runTrialAt(session, session.pendingIndex));
 document.addEventListener("keydown", onKey);
+document.addEventListener("keydown", (event) => onWithdrawKey(session, event));
 document.addEventListener("visibilitychange", () => {
   record(document.hidden ? "visibility_hidden" : "visibility_visible");
   checkFresh(session);

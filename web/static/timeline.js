@@ -8,6 +8,7 @@ import { choiceTrial } from "./choice.js";
 import { randomId } from "./identity.js";
 import { t } from "./messages.js";
 import { leave } from "./panel.js";
+import { forgetPlayed, keepPlayed, loadPlayed, playedBefore } from "./plays.js";
 import { askQuestions } from "./questions.js";
 import { ratingTrial } from "./trial.js";
 
@@ -48,6 +49,20 @@ function layout(session, choice) {
   else delete $("stage").dataset.presentation;
 }
 
+// What trial `index` played before this run (plays.js): this browser's record, or the plays the
+// server's state reports for its due trial.
+function playedOf(session, index) {
+  const state = session.state;
+  const serverPlays = state.next_index === index ? (state.due_plays ?? 0) : 0;
+  return playedBefore(loadPlayed(session.store, state.token), index, serverPlays);
+}
+
+// A completed play: kept in this browser, and told to the server.
+function onPlayed(session, record) {
+  keepPlayed(session.store, session.state.token, record);
+  session.recordEvent("played", { plays: record.plays }, record.trial_index);
+}
+
 // Run trial `index` (saying `notice` until it is answered), and go on from its answer.
 export async function runTrialAt(session, index, notice = "") {
   session.abort?.abort();
@@ -67,17 +82,20 @@ export async function runTrialAt(session, index, notice = "") {
     playback: config.playback,
     clip_width_px: clipWidth(session),
     notice,
+    played: playedOf(session, index),
     ...plugin.parameters(trials[index], config),
   };
   const data = await plugin.run(session.$("screen-trial"), params, {
     clips: session.clips,
     onEvent: (...event) => session.recordEvent(...event),
+    onPlayed: (record) => onPlayed(session, record),
     signal: abort.signal,
   });
   if (!data || session.stopped) return;
   session.position = index + 1;
   const url = `/api/participants/${session.state.token}/responses`;
   session.outbox.push("response", url, { ...data, idempotency_key: randomId() });
+  forgetPlayed(session.store, session.state.token); // the answer, in the outbox, says it now
   if (session.state.adaptive) return nextAdaptive(session, abort.signal);
   advance(session, index + 1);
 }
@@ -152,9 +170,12 @@ export async function finish(session) {
     }
     return answersMissing(session, error.message);
   }
-  $("completion-code").textContent = done.completion_code;
+  $("completion-code").textContent = done.completion_code ?? "";
+  // Held back for review (the design's quality rules): no code to show, no panel to go back to.
+  $("code-line").hidden = done.held;
+  $("held").hidden = !done.held;
   const toPanel = Boolean(done.redirect_url || done.submit_url);
-  $("code-link").hidden = toPanel;
+  $("code-link").hidden = toPanel || done.held;
   $("code-panel").hidden = !toPanel;
   leave(session, done);
   $("sending").hidden = true;

@@ -20,6 +20,7 @@ export const info = {
     playback: "the design's playback: {self_initiated, start_key, replays, max_plays}",
     clip_width_px: "the clip's width on the screen in CSS pixels, or null for its own size",
     notice: "a message shown until the answer, e.g. why an earlier answer was not stored",
+    played: "what the clip played before this run of the trial (plays.js), or null",
   },
   // What the trial resolves to: the response body, except its idempotency key (the session adds
   // it, once per answer, so every retry of the answer carries the same key).
@@ -27,7 +28,7 @@ export const info = {
     trial_index: "the trial's index",
     value: "the rating, on the design's scale (the first scale's with several)",
     scales: "with several scales: {name: rating} for each (absent with one scale)",
-    rt_ms: "from the moment the rating opened (the clip ended) to the answer",
+    rt_ms: "from the moment the rating first opened (the clip ended) to the answer",
     plays: "how often the clip was played",
     play_delay_ms: "key press to the clip's first frame on screen, first play (null if unknown)",
     dropped_frames: "frames the browser dropped while playing (null if unknown)",
@@ -86,6 +87,10 @@ class RatingTrial extends ClipTrial {
   clipEnded() {
     if (this.ended) return;
     this.played();
+    this.openAnswer();
+  }
+
+  openAnswer() {
     this.phase("rating");
     this.widget.setEnabled(true);
     this.rating.classList.remove("disabled");

@@ -1,9 +1,11 @@
 // "Stop and withdraw": the participant is asked first; the trial on the screen stops meanwhile,
-// and starts again from its beginning if they go on. Withdrawing deletes the session's answers
-// or keeps them, as the design says, and shows the panel's way back.
+// and runs again if they go on ("No, go on", or Escape), its clips not played again once they
+// have (plays.js). Withdrawing deletes the session's answers or keeps them, as the design says,
+// and shows the panel's way back.
 
 import { t } from "./messages.js";
 import { panelReturn } from "./panel.js";
+import { forgetPlayed } from "./plays.js";
 import { nextAdaptive, runTrialAt } from "./timeline.js";
 
 export function askWithdraw(session) {
@@ -12,7 +14,23 @@ export function askWithdraw(session) {
   session.screens.show("withdraw");
 }
 
+// Escape answers the dialog as its safe choice does: go on.
+export function onWithdrawKey(session, event) {
+  if (event.key !== "Escape" || session.screen !== "withdraw") return;
+  event.preventDefault();
+  cancelWithdraw(session);
+}
+
+// Going on: the focus returns to the screen's primary button (screens.js), or, on a screen
+// without one (a trial), to the button that opened the dialog.
 export function cancelWithdraw(session) {
+  const going = goBack(session);
+  const primary = session.document.querySelector(`#screen-${session.screen} button.primary`);
+  if (!primary) session.$("withdraw-open").focus();
+  return going;
+}
+
+function goBack(session) {
   const back = session.withdrawFrom;
   const state = session.state;
   if (back === "trial" && state.adaptive && !state.trials[session.position]) {
@@ -46,6 +64,7 @@ export async function confirmWithdraw(session) {
   }
   session.stopped = true;
   session.store.remove(`token.${session.clientId()}`);
+  forgetPlayed(session.store, token);
   const text = t(done.deleted ? "withdrawn.deleted" : "withdrawn.kept");
   session.$("withdrawn-text").textContent = text;
   session.screens.show("withdrawn");

@@ -22,7 +22,13 @@ from perceptlab.server.participation.heartbeat import beat
 from perceptlab.server.participation.installation import installation_secret
 from perceptlab.server.participation.limits import limit_starts
 from perceptlab.server.participation.participants import Arrival, public_state, start_or_resume
-from perceptlab.server.participation.responses import add_event, calibrate, complete, save_response
+from perceptlab.server.participation.responses import (
+    add_event,
+    calibrate,
+    complete,
+    plays_seen,
+    save_response,
+)
 from perceptlab.server.schemas import (
     CalibrationCreate,
     CompletionPublic,
@@ -117,6 +123,7 @@ def _state(
     base: str | None,
 ) -> tuple[ParticipantPublic, Design, Pending | None]:
     reply = public_state(session, participant, design, clips_of(design.slug), base)
+    reply.due_plays = plays_seen(session, participant, design, reply.next_index)
     return reply, design, _adaptive(session, participant, design, reply)
 
 
