@@ -7,12 +7,26 @@ from pathlib import Path
 
 from perceptlab.server.cli.common import settings
 
+# Seconds a worker of `--workers N` may take to answer the supervisor's health check before it
+# is killed and replaced. uvicorn's own 5 s is missed by a healthy worker on a loaded machine
+# (its answering thread waits for the interpreter while requests run), and every kill cuts the
+# requests the worker was serving.
+WORKER_HEALTHCHECK_S = 30
+
 
 def add_serve(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--host", default="127.0.0.1")
     parser.add_argument("--port", type=int, default=8000)
     parser.add_argument("--experiments", type=Path, help="folder of designs (default experiments/)")
     parser.add_argument("--workers", type=int, default=1)
+    parser.add_argument(
+        "--timeout-worker-healthcheck",
+        type=int,
+        default=WORKER_HEALTHCHECK_S,
+        metavar="SECONDS",
+        help="with --workers N: how long a worker may take to answer the health check before "
+        f"it is restarted (default {WORKER_HEALTHCHECK_S})",
+    )
     parser.add_argument(
         "--forwarded-allow-ips",
         default=None,
@@ -62,6 +76,7 @@ def _serve(args: argparse.Namespace) -> int:
         "access_log": args.access_log or args.workers > 1,
         "proxy_headers": True,
         "forwarded_allow_ips": args.forwarded_allow_ips,  # None: uvicorn's default (loopback)
+        "timeout_worker_healthcheck": args.timeout_worker_healthcheck,
     }
     if args.workers > 1:  # each worker builds its own app from the same settings
         uvicorn.run("perceptlab.server.http.asgi:app", workers=args.workers, **options)
