@@ -11,6 +11,12 @@ connections held by requests that waited for threads). Past `queue` waiting requ
 answers a quick 503 with `Retry-After`, which the page's outbox honours.
 
 SQLite runs in WAL mode so readers never block the one writer.
+
+**No statement's values reach a log.** Every engine is made with ``hide_parameters``: a database
+error's message (logged when the database restarts, fails over or deadlocks) carries the SQL
+but never its ``[parameters: ...]``, which hold participant tokens, panel ids and answers.
+SQLite deletes with ``secure_delete`` (freed pages are zeroed) and :func:`checkpoint` folds the
+WAL back into the file and truncates it, so an erasure leaves no copy in either.
 """
 
 from __future__ import annotations
@@ -22,7 +28,7 @@ from typing import Any, TypeVar
 import anyio
 import anyio.to_thread
 from perceptlab.server.refusal import Refusal
-from sqlalchemy import Engine, create_engine, event
+from sqlalchemy import Connection, Engine, create_engine, event, text
 from sqlalchemy.exc import DisconnectionError
 from sqlalchemy.orm import Session, sessionmaker
 
@@ -37,16 +43,23 @@ def make_engine(url: str, pool_size: int = 10) -> Engine:
     """An engine whose pool holds `pool_size` connections (plus a few for startup and tools)."""
     if url.startswith("postgresql://"):
         url = "postgresql+psycopg://" + url.removeprefix("postgresql://")
-    pool = {"pool_size": pool_size, "max_overflow": 4, "pool_timeout": POOL_TIMEOUT_S}
+    pool: dict[str, Any] = {
+        "pool_size": pool_size,
+        "max_overflow": 4,
+        "pool_timeout": POOL_TIMEOUT_S,
+    }
     if url.startswith("sqlite"):
         if ":memory:" in url or url in ("sqlite://", "sqlite:///"):
             pool = {}  # one shared connection: its own pool class
         engine = create_engine(
-            url, connect_args={"timeout": 30, "check_same_thread": False}, **pool
+            url,
+            connect_args={"timeout": 30, "check_same_thread": False},
+            hide_parameters=True,
+            **pool,
         )
         event.listen(engine, "connect", _sqlite_pragmas)
         return engine
-    engine = create_engine(url, **pool)
+    engine = create_engine(url, hide_parameters=True, **pool)
     _ping_when_idle(engine)
     return engine
 
@@ -86,7 +99,22 @@ def _sqlite_pragmas(connection: Any, _record: Any) -> None:
     cursor.execute("PRAGMA synchronous=FULL")
     cursor.execute("PRAGMA foreign_keys=ON")
     cursor.execute("PRAGMA busy_timeout=30000")
+    # An erased person's rows are overwritten with zeros, not left in free pages of the file.
+    cursor.execute("PRAGMA secure_delete=ON")
     cursor.close()
+
+
+def checkpoint(connection: Session | Connection) -> bool:
+    """After an erasure: on SQLite, copy the WAL into the database file and truncate it, so the
+    erased rows' old pages (kept in the WAL until a checkpoint) are gone from disk; nothing on
+    PostgreSQL. Call it once the erasure is committed. Returns False when another connection's
+    open transaction kept the checkpoint from finishing within the busy timeout (the WAL is then
+    emptied by a later checkpoint)."""
+    bind = connection.get_bind() if isinstance(connection, Session) else connection
+    if bind.dialect.name != "sqlite":
+        return True
+    busy = connection.execute(text("PRAGMA wal_checkpoint(TRUNCATE)")).scalar()
+    return busy == 0
 
 
 def make_sessionmaker(engine: Engine) -> sessionmaker[Session]:
