@@ -17,6 +17,7 @@ from perceptlab.server.http.errors import install_error_handlers
 from perceptlab.server.http.logs import redact_logs
 from perceptlab.server.http.routes import admin, api, pages, people
 from perceptlab.server.http.security import install_security
+from perceptlab.server.http.throttle import install_throttles
 from perceptlab.server.store.db import Database, make_engine
 from perceptlab.server.store.migrate import is_current
 
@@ -54,6 +55,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app = FastAPI(title="perceptlab", version=__version__, lifespan=lifespan)
     app.state.settings, app.state.db, app.state.registry = settings, db, registry
     install_error_handlers(app)
+    install_throttles(app)
     install_security(app, settings)
     redact_logs()
     app.mount("/static", StaticFiles(packages=[("perceptlab.web", "static")]), name="static")

@@ -2,7 +2,9 @@
 
 None of them touches the database: database work runs inside `Database.run`, one thread hop
 with its own Session (see `perceptlab.server.store.db`), so these are all `async def` and cost no
-thread hop of their own.
+thread hop of their own. A route that a token may call repeatedly takes its participant through
+the dependency of its kind of call (`EventsDep`, `HeartbeatsDep`, `ReadsDep`, `WritesDep`),
+which counts the call against the token's limit in that same hop (`token_limits.py`).
 """
 
 from __future__ import annotations
@@ -14,9 +16,11 @@ from fastapi import Depends, Path, Request
 from perceptlab.server.catalog.registry import Registry, Served
 from perceptlab.server.design.schema import Design
 from perceptlab.server.participation.participants import find_participant
+from perceptlab.server.participation.token_limits import CallKind
 from perceptlab.server.refusal import Refusal
 from perceptlab.server.store.db import Database
 from perceptlab.server.store.models import Participant
+from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
 
 T = TypeVar("T")
@@ -52,8 +56,10 @@ class AsParticipant:
     *args)`` in the same thread hop that finds the participant (one hop, one Session).
     """
 
-    def __init__(self, db: Database, registry: Registry) -> None:
-        self.db, self.registry = db, registry
+    def __init__(
+        self, db: Database, registry: Registry, limited: tuple[CallKind, Request] | None = None
+    ) -> None:
+        self.db, self.registry, self.limited = db, registry, limited
 
     async def __call__(self, token: str, work: Callable[..., T], *args: Any) -> T:
         return await self.db.run(self._in_session, token, work, args)
@@ -62,8 +68,20 @@ class AsParticipant:
         self, session: Session, token: str, work: Callable[..., T], args: tuple[Any, ...]
     ) -> T:
         participant: Participant = find_participant(session, token)
+        if self.limited is not None:
+            kind, request = self.limited
+            limits = request.app.state.token_limits
+            limits.charge(session, participant.id, kind, request.method, request.scope["path"])
         design: Design = self.registry.design_of(participant.version_id, session)
-        return work(session, participant, design, *args)
+        try:
+            return work(session, participant, design, *args)
+        except IntegrityError:
+            # A withdrawal erased the participant while this work wrote a row of theirs (an
+            # event, say): the foreign key refused it. Then the token names nobody, and the
+            # request is refused as for any unknown token, not answered 503 for a retry.
+            session.rollback()
+            find_participant(session, token)
+            raise
 
 
 async def get_as_participant(db: DbDep, registry: RegistryDep) -> AsParticipant:
@@ -71,3 +89,16 @@ async def get_as_participant(db: DbDep, registry: RegistryDep) -> AsParticipant:
 
 
 AsParticipantDep = Annotated[AsParticipant, Depends(get_as_participant)]
+
+
+def _limited(kind: CallKind) -> Callable[..., Any]:
+    async def get(request: Request, db: DbDep, registry: RegistryDep) -> AsParticipant:
+        return AsParticipant(db, registry, (kind, request))
+
+    return get
+
+
+EventsDep = Annotated[AsParticipant, Depends(_limited("events"))]
+HeartbeatsDep = Annotated[AsParticipant, Depends(_limited("heartbeats"))]
+ReadsDep = Annotated[AsParticipant, Depends(_limited("reads"))]
+WritesDep = Annotated[AsParticipant, Depends(_limited("writes"))]

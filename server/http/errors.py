@@ -75,8 +75,13 @@ def error_response(
     """The error as a response, its status from :data:`STATUS`."""
     extra = dict(headers or {})
     if retry_after is not None:
-        extra["Retry-After"] = str(max(1, math.ceil(retry_after)))
+        extra.update(retry_after_header(retry_after))
     return JSONResponse(error_body(loc, message, kind), STATUS[kind], headers=extra)
+
+
+def retry_after_header(seconds: float) -> dict[str, str]:
+    """`Retry-After` in whole seconds, at least 1 (a client must not retry at once)."""
+    return {"Retry-After": str(max(1, math.ceil(seconds)))}
 
 
 def wants_page(request: Request) -> bool:

@@ -5,7 +5,8 @@ token is in no URL, history or log) and gets a session cookie: an expiry signed 
 (HMAC-SHA256), never the token itself. It lapses after `SESSION_HOURS`, dies when the token is
 changed, is HttpOnly and SameSite=Strict, and Secure when the page was served over HTTPS (behind
 a proxy: when the proxy says so in X-Forwarded-Proto and is trusted, see `serve
---forwarded-allow-ips`).
+--forwarded-allow-ips`). Wrong tokens, in the form or as a Bearer, are throttled per address
+(`perceptlab.server.http.login_throttle`).
 
 A POST that changes something (a decision, recruiting, a reload) from a browser must also carry
 the page's CSRF token (form field `csrf` or header `X-CSRF-Token`): an HMAC of the session
@@ -27,6 +28,7 @@ from fastapi import APIRouter, Depends, Request
 from fastapi.responses import HTMLResponse, JSONResponse, RedirectResponse, Response
 from perceptlab.server.data.export import export_rows, to_csv, to_json
 from perceptlab.server.http.deps import DbDep, RegistryDep, ServedDep
+from perceptlab.server.http.errors import retry_after_header
 from perceptlab.server.http.routes.pages import templates
 from perceptlab.server.participation.recruiting import set_recruiting
 from perceptlab.server.refusal import Refusal
@@ -70,13 +72,25 @@ def _by_bearer(request: Request, token: str | None) -> bool:
     return bool(token) and header.startswith("Bearer ") and _same(header[7:], token)
 
 
-def require_admin(request: Request) -> None:
+def _address(request: Request) -> str:
+    return request.client.host if request.client else ""
+
+
+async def require_admin(request: Request) -> None:
+    """The admin token as a Bearer, or a valid session cookie. A Bearer token is throttled per
+    address (`login_throttle.py`): past the limit even the right one is refused for a while."""
     token = request.app.state.settings.admin_token
-    if _by_bearer(request, token):
-        return
+    throttle = request.app.state.login_throttle
+    offered = request.headers.get("authorization", "").startswith("Bearer ")
+    if offered:
+        throttle.check(_address(request))
+        if _by_bearer(request, token):
+            return
     cookie = request.cookies.get(COOKIE)
     if token and cookie and _valid_cookie(token, cookie):
         return
+    if offered:
+        await throttle.failed(_address(request))
     raise Refusal(
         "unauthorized", "token", "the admin token is missing or wrong, or the login expired"
     )
@@ -95,7 +109,7 @@ async def form_fields(request: Request) -> dict[str, str]:
 
 async def require_admin_action(request: Request) -> None:
     """The admin, and from a browser a page of this server: the CSRF token must match."""
-    require_admin(request)
+    await require_admin(request)
     token = request.app.state.settings.admin_token
     if _by_bearer(request, token):
         return
@@ -115,13 +129,29 @@ def login_form(request: Request) -> HTMLResponse:
 
 @router.post("/login")
 async def login(request: Request) -> Response:
-    """The login form's POST (application/x-www-form-urlencoded, field `token`)."""
+    """The login form's POST (application/x-www-form-urlencoded, field `token`); wrong tokens
+    are throttled per address (`login_throttle.py`)."""
     fields = parse_qs((await request.body()).decode("utf-8", "replace"), max_num_fields=5)
     offered = (fields.get("token") or [""])[0]
     token = request.app.state.settings.admin_token
-    if not token or not offered or not _same(offered, token):
+    throttle = request.app.state.login_throttle
+    try:
+        throttle.check(_address(request))
+        if not token or not offered or not _same(offered, token):
+            await throttle.failed(_address(request))
+            return templates.TemplateResponse(
+                request,
+                "admin_login.html",
+                {"error": "That is not the admin token."},
+                status_code=401,
+            )
+    except Refusal as refused:
         return templates.TemplateResponse(
-            request, "admin_login.html", {"error": "That is not the admin token."}, status_code=401
+            request,
+            "admin_login.html",
+            {"error": refused.message[:1].upper() + refused.message[1:] + "."},
+            status_code=429,
+            headers=retry_after_header(refused.retry_after or 1),
         )
     reply = RedirectResponse("/admin", status_code=303)
     reply.set_cookie(

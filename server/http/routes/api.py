@@ -15,7 +15,16 @@ from perceptlab.server.catalog.clips import ClipLibrary
 from perceptlab.server.catalog.registry import Registry, Served
 from perceptlab.server.config import Settings
 from perceptlab.server.design.schema import Design
-from perceptlab.server.http.deps import AsParticipantDep, DbDep, RegistryDep, ServedDep, Token
+from perceptlab.server.http.deps import (
+    DbDep,
+    EventsDep,
+    HeartbeatsDep,
+    ReadsDep,
+    RegistryDep,
+    ServedDep,
+    Token,
+    WritesDep,
+)
 from perceptlab.server.http.page_config import PageConfig, page_config
 from perceptlab.server.participation.adaptive import Pending, pending, progress
 from perceptlab.server.participation.heartbeat import beat
@@ -103,9 +112,7 @@ def _start(
 
 
 @router.get("/participants/{token}", response_model=ParticipantPublic)
-async def state(
-    request: Request, token: Token, as_participant: AsParticipantDep
-) -> ParticipantPublic:
+async def state(request: Request, token: Token, as_participant: ReadsDep) -> ParticipantPublic:
     """The session as stored; for an adaptive design the reply waits until the clips of the
     trial due exist (`adaptive_clips.py`)."""
     clips_of = request.app.state.registry.clips
@@ -140,7 +147,7 @@ def _adaptive(
 
 
 @router.get("/participants/{token}/config", response_model=PageConfig)
-async def participant_config(token: Token, as_participant: AsParticipantDep) -> PageConfig:
+async def participant_config(token: Token, as_participant: ReadsDep) -> PageConfig:
     """The page config of the participant's own version, which may be older than the served one:
     a session runs on the version it started on, and its answers are checked against it."""
     return await as_participant(token, _own_config)
@@ -162,26 +169,24 @@ async def respond(
 
 
 @router.post("/participants/{token}/events", status_code=204)
-async def event(body: EventCreate, token: Token, as_participant: AsParticipantDep) -> None:
+async def event(body: EventCreate, token: Token, as_participant: EventsDep) -> None:
     await as_participant(token, _without_design(add_event), body)
 
 
 @router.post("/participants/{token}/heartbeat", status_code=204)
-async def heartbeat(token: Token, as_participant: AsParticipantDep) -> None:
+async def heartbeat(token: Token, as_participant: HeartbeatsDep) -> None:
     """The page is open and visible (the dashboard's *last seen*)."""
     await as_participant(token, _without_design(beat))
 
 
 @router.post("/participants/{token}/calibration", status_code=204)
-async def calibration(
-    body: CalibrationCreate, token: Token, as_participant: AsParticipantDep
-) -> None:
+async def calibration(body: CalibrationCreate, token: Token, as_participant: WritesDep) -> None:
     """Store the screen's pixels per centimetre (a repeat replaces it)."""
     await as_participant(token, _without_design(calibrate), body)
 
 
 @router.post("/participants/{token}/complete", response_model=CompletionPublic)
-async def finish(token: Token, as_participant: AsParticipantDep) -> CompletionPublic:
+async def finish(token: Token, as_participant: WritesDep) -> CompletionPublic:
     """Mark the session done; say where the panel wants the participant sent."""
     return await as_participant(token, complete)
 

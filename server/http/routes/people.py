@@ -9,7 +9,7 @@ from typing import Annotated, Literal
 from fastapi import APIRouter, Request
 from perceptlab.server.catalog.registry import Served
 from perceptlab.server.config import Settings
-from perceptlab.server.http.deps import AsParticipantDep, DbDep, ServedDep, Token
+from perceptlab.server.http.deps import AsParticipantDep, DbDep, ReadsDep, ServedDep, Token
 from perceptlab.server.participation.answers import answered, save_answers
 from perceptlab.server.participation.limits import limit_starts
 from perceptlab.server.participation.participants import device_refusal
@@ -42,7 +42,7 @@ async def answer(body: AnswersCreate, token: Token, as_participant: AsParticipan
 
 
 @router.get("/participants/{token}/answers")
-async def answers(token: Token, as_participant: AsParticipantDep) -> dict:
+async def answers(token: Token, as_participant: ReadsDep) -> dict:
     """Which items the participant has answered (so a reload asks only the rest)."""
     return await as_participant(token, _answered)
 

@@ -1,0 +1,42 @@
+"""The participant calls refused a moment ago, refused again before routing; and where the
+app keeps its throttles (`install_throttles`).
+
+When a token's call is past its limit (`perceptlab.server.participation.token_limits`), the
+process remembers that call (method and path) until its Retry-After. This plain-ASGI middleware
+answers it from that memory, with the same 429, before the request is routed, its body parsed
+or a database thread taken: a flood from one token then costs the server a dictionary lookup
+per request, and other participants' saves do not queue behind it (`bench/flood.py`).
+"""
+
+from __future__ import annotations
+
+from fastapi import FastAPI
+from perceptlab.server.http.errors import error_response
+from perceptlab.server.http.login_throttle import LoginThrottle
+from perceptlab.server.participation.token_limits import TokenLimits, refusal
+from starlette.types import ASGIApp, Receive, Scope, Send
+
+
+def install_throttles(app: FastAPI) -> None:
+    """Give the app its `token_limits` (and the middleware that answers from them) and its
+    `login_throttle`. Call it before `install_security`, so that the security headers wrap
+    this middleware's replies too."""
+    app.state.login_throttle = LoginThrottle(app.state.db)
+    app.state.token_limits = TokenLimits()
+    app.add_middleware(RefusedCalls, limits=app.state.token_limits)
+
+
+class RefusedCalls:
+    def __init__(self, app: ASGIApp, limits: TokenLimits) -> None:
+        self.app, self.limits = app, limits
+
+    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
+        if scope["type"] == "http":
+            wait = self.limits.wait(scope["method"], scope["path"])
+            if wait:
+                refused = refusal(wait)
+                reply = error_response(
+                    refused.field, refused.message, refused.kind, retry_after=refused.retry_after
+                )
+                return await reply(scope, receive, send)
+        await self.app(scope, receive, send)
