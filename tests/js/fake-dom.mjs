@@ -73,6 +73,10 @@ export class FakeElement {
     this.ownerDocument.activeElement = this;
   }
 
+  blur() {
+    if (this.ownerDocument.activeElement === this) this.ownerDocument.activeElement = null;
+  }
+
   *descendants() {
     for (const child of this.children) {
       yield child;

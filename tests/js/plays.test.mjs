@@ -163,7 +163,7 @@ test("the withdraw dialog closed by Escape runs the trial again without its play
   await idle();
   assert.equal(prevented, true);
   assert.equal(document.body.dataset.screen, "trial");
-  assert.equal(document.activeElement.id, "withdraw-open", "back to what opened the dialog");
+  assert.equal(document.activeElement, null, "on the page, where the trial's keys work");
   assert.equal(plugin.runs[1].params.index, 0);
   assert.equal(plugin.runs[1].params.played.plays, 1);
   plugin.runs[1].answer(4);

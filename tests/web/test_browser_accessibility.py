@@ -46,8 +46,10 @@ def test_every_screen_of_a_session_has_no_violations(page, live_server, axe):
     page.keyboard.press("Enter")
     wait_screen(page, "withdraw")
     axe("withdraw, asked")
-    page.keyboard.press("Enter")  # go on
-    for index in range(3):
+    page.keyboard.press("Enter")  # go on: the clip has played, so its rating opens again at once
+    page.wait_for_selector("body[data-trial='0'][data-phase='rating']")
+    page.keyboard.press("3")
+    for index in (1, 2):
         rate_likert(page, index, 3)
     wait_screen(page, "done")
     axe("end")

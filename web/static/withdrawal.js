@@ -22,11 +22,12 @@ export function onWithdrawKey(session, event) {
 }
 
 // Going on: the focus returns to the screen's primary button (screens.js), or, on a screen
-// without one (a trial), to the button that opened the dialog.
+// without one (a trial), to the page itself, as the trial had it: its keys are the page's, and
+// a focused button would take Space, the start key, as a press.
 export function cancelWithdraw(session) {
   const going = goBack(session);
   const primary = session.document.querySelector(`#screen-${session.screen} button.primary`);
-  if (!primary) session.$("withdraw-open").focus();
+  if (!primary) session.document.activeElement?.blur?.();
   return going;
 }
 
