@@ -193,8 +193,11 @@ class EventCreate(Input):
 
 
 class CompletionPublic(BaseModel):
-    completion_code: str
+    completion_code: str | None = Field(
+        description="null while the session is held back for review (the design's `quality:`)"
+    )
     completed_at: datetime
+    held: bool = Field(False, description="completed, kept for review: no code, no redirect")
     redirect_url: str | None = None
     submit_url: str | None = None
     submit_fields: dict[str, str] = Field(default_factory=dict)

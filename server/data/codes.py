@@ -4,7 +4,9 @@ page (``perceptlab codes SLUG``, and the dashboard).
 One row per completed session (pilots left out), oldest completion first: the participant's
 number, the panel's id (empty on a link design), the completion code, `completed_at`, the
 session's time against the time its clips take to play, any flags, then the panel's other
-parameters (e.g. STUDY_ID and SESSION_ID, or assignmentId and hitId).
+parameters (e.g. STUDY_ID and SESSION_ID, or assignmentId and hitId). A session the design's
+`quality:` rules hold back has no code here (it was given none) and says why in its flags,
+until an *include* decision approves it; a bot's session is flagged `simulated`.
 """
 
 from __future__ import annotations
@@ -13,6 +15,8 @@ from perceptlab.server.data.export import iso_utc
 from perceptlab.server.design.schema import Design
 from perceptlab.server.panels.protocols import listed_params, panel_params
 from perceptlab.server.participation.completion import too_fast
+from perceptlab.server.participation.quality import answers_of, held_reasons
+from perceptlab.server.review.decisions import decisions_of
 from perceptlab.server.store.models import Experiment, ExperimentVersion, Participant
 from sqlalchemy import select
 from sqlalchemy.orm import Session
@@ -46,19 +50,32 @@ def completion_codes(session: Session, slug: str) -> tuple[list[str], list[dict]
     designs: dict[int, Design] = {}
     extra: list[str] = []
     rows = []
-    for participant, version in session.execute(query):
+    found = session.execute(query).all()
+    answers = answers_of(session, [participant.id for participant, _ in found])
+    included = {
+        number
+        for number, decision in decisions_of(session, slug).items()
+        if decision.decision == "include"
+    }
+    for participant, version in found:
         if version.id not in designs:
             designs[version.id] = Design.model_validate(version.design)
         design = designs[version.id]
         id_param = panel_params(design)[0]
+        flags = _flags(participant)
+        held = held_reasons(participant, design, answers[participant.id])
+        if held:
+            approved = participant.id in included
+            verdict = "approved by the experimenter" if approved else "code held back"
+            flags.append(f"{verdict}: {', '.join(held)}")
         row = {
             "participant": participant.id,
             "panel_id": participant.panel.get(id_param, "") if id_param else "",
-            "completion_code": participant.completion_code,
+            "completion_code": "" if held and not approved else participant.completion_code,
             "completed_at": iso_utc(participant.completed_at),
             "session_s": round((participant.completed_at - participant.started_at).total_seconds()),
             "min_session_s": round(participant.min_seconds or 0),
-            "flags": "; ".join(_flags(participant)),
+            "flags": "; ".join(flags),
         }
         for name in listed_params(design):
             if name != id_param:
@@ -69,7 +86,7 @@ def completion_codes(session: Session, slug: str) -> tuple[list[str], list[dict]
 
 
 def _flags(participant: Participant) -> list[str]:
-    flags = []
+    flags = ["simulated"] if participant.simulated else []
     if too_fast(participant):
         flags.append("faster than its clips play")
     if participant.same_browser_as is not None:

@@ -23,6 +23,7 @@ from perceptlab.analysis.options import (
 )
 from perceptlab.server.design.choice import Adaptive, Choice, Pairs
 from perceptlab.server.design.participation import ParticipantOptions
+from perceptlab.server.design.quality import Quality
 from perceptlab.server.design.simulation import Simulate, SimulateModel  # noqa: F401 (re-exported)
 from pydantic import AfterValidator, BaseModel, ConfigDict, Field, field_validator, model_validator
 
@@ -337,6 +338,9 @@ class Design(Strict, ParticipantOptions):
         default_factory=list
     )
     assignment: Assignment = Assignment()
+    quality: Quality | None = Field(
+        None, description="Rules that hold a junk session back from its completion code."
+    )
     simulate: SimulateModel | None = None
 
     @model_validator(mode="after")

@@ -6,10 +6,14 @@
   trial's clips are added as it is answered). The time is the
   server's, from the start to the completion: a browser's clock or an `rt_ms` of 0 sent by a
   script proves nothing, and a response outbox flushed in a burst after a minute offline does
-  not shorten it. On a panel design a session faster than :data:`MIN_FRACTION` of that is
+  not shorten it. On a panel design a session faster than `quality.MIN_FRACTION` of that is
   refused its code, which is a claim to payment; no one who watched the clips is ever refused.
-  On a link design (no payment; e.g. `perceptlab simulate`) it completes, and the export,
-  `perceptlab codes` and the dashboard show its time beside the minimum.
+  The refusal says so in the same words for every session: a number in it would tell the
+  participant something of their cell (its clips' length). On a link design (no payment) it
+  completes, and the export, `perceptlab codes` and the dashboard show its time beside the
+  minimum. A bot on a panel design is not judged by the clock (`quality.clock_exempt`).
+- **Junk sessions** (the design's `quality:` rules, `quality.py`) complete but are held back
+  from their code: that is decided on the stored session, not here.
 - **Adaptive procedures finish**: an adaptive session completes only once every procedure has
   stopped (no next trial is due) and every trial created is answered.
 - **The quota caps completions**: a session whose cell already has its quota of completed
@@ -23,24 +27,23 @@ import logging
 from perceptlab.server.design.schema import Design
 from perceptlab.server.participation.adaptive import progress
 from perceptlab.server.participation.assignment import check_quota_at_completion, lock_experiment
+from perceptlab.server.participation.quality import clock_exempt, elapsed_seconds, seconds_needed
 from perceptlab.server.refusal import Refusal
-from perceptlab.server.store.models import ExperimentVersion, Participant, utcnow
+from perceptlab.server.store.models import ExperimentVersion, Participant
 from sqlalchemy import select
 from sqlalchemy.orm import Session
 
 log = logging.getLogger("perceptlab")
 
-# Below this share of the clips' playing time a session was not played through; the margin
-# covers the clock's granularity and frames dropped at the end of a clip.
-MIN_FRACTION = 0.9
+# One wording for every session of every design: no figure of the session or its cell in it.
+TOO_FAST = "this session went faster than its clips can be played, so it cannot be completed yet"
 
 
 def too_fast(participant: Participant) -> bool:
     """Whether the completed (or, if not, the running) session is shorter than its clips."""
     if not participant.min_seconds:
         return False
-    end = participant.completed_at or utcnow()
-    return (end - participant.started_at).total_seconds() < MIN_FRACTION * participant.min_seconds
+    return elapsed_seconds(participant) < seconds_needed(participant, 0, None)
 
 
 def check_completion(session: Session, participant: Participant, design: Design) -> None:
@@ -52,14 +55,13 @@ def check_completion(session: Session, participant: Participant, design: Design)
             # The names carry conditions: the server's log has them, the participant does not.
             log.info("completion refused: procedure(s) %s still run", ", ".join(running))
             raise Refusal("conflict", "token", "the session is not finished: trials are still due")
-    if design.recruitment != "link" and not participant.pilot and too_fast(participant):
-        elapsed = (utcnow() - participant.started_at).total_seconds()
-        raise Refusal(
-            "conflict",
-            "token",
-            f"this session ran {elapsed:.0f} s, less than its clips take to play "
-            f"({participant.min_seconds:.0f} s): it cannot be completed",
-        )
+    if (
+        design.recruitment != "link"
+        and not participant.pilot
+        and not clock_exempt(participant, design)
+        and too_fast(participant)
+    ):
+        raise Refusal("conflict", "token", TOO_FAST)
     if design.assignment.quota is None or participant.pilot:
         return
     experiment_id = session.scalar(

@@ -19,6 +19,7 @@ from perceptlab.server.participation.identity import (
     secret_hash,
 )
 from perceptlab.server.participation.installation import keyed_hash
+from perceptlab.server.participation.quality import withheld
 from perceptlab.server.participation.recruiting import check_open
 from perceptlab.server.refusal import Refusal
 from perceptlab.server.schemas import ParticipantCreate, ParticipantPublic, TrialPublic
@@ -284,7 +285,11 @@ def public_state(
         answered=answered,
         next_index=next((t.index for t in trials if t.index not in done), None),
         completed=participant.completed_at is not None,
-        completion_code=participant.completion_code if participant.completed_at else None,
+        completion_code=(
+            participant.completion_code
+            if participant.completed_at and not withheld(session, participant, design)
+            else None
+        ),
         calibration=participant.calibration,
         resume_secret=resume_secret,
     )

@@ -14,6 +14,7 @@ from perceptlab.server.panels.protocols import completion
 from perceptlab.server.participation.adaptive import ClipService, next_trial
 from perceptlab.server.participation.completion import check_completion
 from perceptlab.server.participation.participants import answered_indices, trial_count
+from perceptlab.server.participation.quality import withheld
 from perceptlab.server.refusal import Refusal
 from perceptlab.server.schemas import (
     RECORDED,
@@ -350,6 +351,10 @@ def complete(session: Session, participant: Participant, design: Design) -> Comp
         check_completion(session, participant, design)  # timing and quota (completion.py)
         participant.completed_at = utcnow()
         session.commit()
+    if withheld(session, participant, design):  # the design's `quality:` rules (quality.py)
+        return CompletionPublic(
+            completion_code=None, completed_at=participant.completed_at, held=True
+        )
     code = participant.completion_code
     target = completion(
         design, code, participant.panel, participant.client_id, pilot=participant.pilot

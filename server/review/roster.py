@@ -2,8 +2,10 @@
 
 Each row says when the session started and was last seen (its page's heartbeat, or its latest
 answer or event), how far it got, whether it completed, withdrew, or is excluded from the
-analysis and why (the design's rules or the experimenter's decision), its panel ids and its
-completion code. Pilot sessions are rows too, marked, and the dashboard shows them apart.
+analysis and why (the design's rules or the experimenter's decision), its panel ids, its
+completion code and, if the design's `quality:` rules hold that code back, why (`held`; an
+*include* decision releases it). Pilot sessions are rows too, marked, and the dashboard shows
+them apart.
 
 The dashboard polls :func:`roster` with the `stamp` of the rows it shows; while nothing that
 the rows are made of has changed, the answer is only the stamp (one aggregate query). Whether
@@ -20,6 +22,7 @@ from perceptlab.server.catalog.registry import Registry
 from perceptlab.server.data.export import iso_utc
 from perceptlab.server.panels.protocols import listed_params, panel_params
 from perceptlab.server.participation.assignment import last_activity, status
+from perceptlab.server.participation.quality import answers_of, held_reasons
 from perceptlab.server.participation.recruiting import recruiting_state
 from perceptlab.server.review.decisions import decisions_of
 from perceptlab.server.review.exclusions import screened_data
@@ -104,6 +107,7 @@ def rows(session: Session, registry: Registry, slug: str, experiment_id: int) ->
     active = last_activity(session, ids)
     decisions = decisions_of(session, slug)
     excluded = _exclusions(session, slug, decisions)
+    answers = answers_of(session, [p.id for p in participants if p.completed_at])
     now = utcnow()
     table = []
     for participant in participants:
@@ -139,6 +143,9 @@ def rows(session: Session, registry: Registry, slug: str, experiment_id: int) ->
                 "decision": decision.decision if decision else None,
                 "decision_reason": decision.reason if decision else "",
                 "completion_code": participant.completion_code if done else None,
+                "held": ", ".join(
+                    held_reasons(participant, design, answers.get(participant.id, []))
+                ),
             }
         )
     return table

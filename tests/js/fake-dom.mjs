@@ -207,13 +207,16 @@ const SCREENS = {
     "div#rating.rating.disabled",
     "div#choice.choice-answer.choice-part.disabled",
   ],
-  end: ["div#end-text", "p#sending", "div#completion", "strong#completion-code", "p#code-link"],
+  end: [
+    ...["div#end-text", "p#sending", "div#completion", "p#code-line", "strong#completion-code"],
+    ...["p#code-link", "p#held"],
+  ],
   preview: ["h1.study-title", "p#preview-text"],
   closed: ["p#closed-text"],
   stale: ["p#stale-text"],
   error: ["p#error-text"],
 };
-const HIDDEN = new Set(["notice", "completion", "code-panel"]);
+const HIDDEN = new Set(["notice", "completion", "code-panel", "held"]);
 
 function element(document, spec) {
   const [, tag = "p", id = "", classes = ""] = spec.match(/^([a-z0-9]*)(?:#([\w-]+))?(.*)$/);

@@ -128,7 +128,7 @@ def test_a_panel_completion_needs_the_time_its_clips_take_to_play(client):
     answer_all(client, state)  # scripted: every rt_ms 0, a fraction of a second in all
     early = finish(client, state)
     assert early.status_code == 409 and "C0MPL3TE" not in early.text
-    assert "less than its clips take to play (4 s)" in early.json()["detail"][0]["msg"]
+    assert "faster than its clips can be played" in early.json()["detail"][0]["msg"]
     backdate(client, state, minutes=3.3 / 60)  # 3.3 s: more than 90 % of 3.6 s
     done = finish(client, state)
     assert done.status_code == 200 and done.json()["redirect_url"].endswith("cc=C0MPL3TE")
