@@ -74,7 +74,8 @@ def add_participants(parser: argparse.ArgumentParser) -> None:
 
 
 def _export(args: argparse.Namespace) -> int:
-    from perceptlab.server.data.export import describe, export_rows, to_csv, to_json
+    from perceptlab.server.data.export import describe, export_rows, to_json
+    from perceptlab.server.data.spreadsheet import to_csv
 
     if args.format == "psych-ds" and not args.columns:
         from perceptlab.server.data.psychds import write_dataset
@@ -98,17 +99,11 @@ def _export(args: argparse.Namespace) -> int:
 
 def _table(columns: list[str], rows: list[dict], fmt: str) -> str:
     """Rows as JSON ``{"columns", "rows"}``, or as CSV (TSV with ``fmt`` tsv) with a header."""
-    import csv
-    import io
+    from perceptlab.server.data.spreadsheet import to_csv
 
     if fmt == "json":
         return json.dumps({"columns": columns, "rows": rows}, indent=1) + "\n"
-    buffer = io.StringIO()
-    delimiter = "\t" if fmt == "tsv" else ","
-    writer = csv.DictWriter(buffer, columns, delimiter=delimiter, lineterminator="\n")
-    writer.writeheader()
-    writer.writerows(rows)
-    return buffer.getvalue()
+    return to_csv(columns, rows, delimiter="\t" if fmt == "tsv" else ",")
 
 
 def _codes(args: argparse.Namespace) -> int:

@@ -26,13 +26,14 @@ import re
 from datetime import UTC, datetime
 from pathlib import Path
 
-from perceptlab.server.data.export import describe, export_rows, latest_design, to_csv
+from perceptlab.server.data.export import describe, export_rows, latest_design
 from perceptlab.server.data.export_tables import (
     Table,
     events_table,
     participants_table,
     trials_table,
 )
+from perceptlab.server.data.spreadsheet import to_csv
 from perceptlab.server.design.schema import Design, LikertScale, SliderScale
 from perceptlab.server.store.models import Experiment, ExperimentVersion
 from sqlalchemy import select
@@ -137,7 +138,9 @@ def write_dataset(
     written.append(path)
     for table in parts:
         path = out / "data" / file_name(slug, table.name)
-        path.write_text(to_csv(list(table.columns), table.rows), encoding="utf-8")
+        # Exact: the dataset is for programs, not a spreadsheet (spreadsheet.py).
+        text = to_csv(list(table.columns), table.rows, exact=True)
+        path.write_text(text, encoding="utf-8")
         written.append(path)
     for number, _created, text in versions:
         path = out / "materials" / f"design-v{number}.yaml"

@@ -26,7 +26,8 @@ from urllib.parse import parse_qs
 import anyio.to_thread
 from fastapi import APIRouter, Depends, Request
 from fastapi.responses import HTMLResponse, JSONResponse, RedirectResponse, Response
-from perceptlab.server.data.export import export_rows, to_csv, to_json
+from perceptlab.server.data.export import export_rows, to_json
+from perceptlab.server.data.spreadsheet import to_csv
 from perceptlab.server.http.deps import DbDep, RegistryDep, ServedDep
 from perceptlab.server.http.errors import retry_after_header
 from perceptlab.server.http.routes.pages import templates
