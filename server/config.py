@@ -33,6 +33,11 @@ class Settings(BaseSettings):
     session_starts_per_minute: float = Field(60, gt=0, description="Per client address.")
     session_start_burst: int = Field(30, ge=1)
     rate_limit_exempt: list[str] = Field(default_factory=list, description="Client addresses.")
+    allow_simulated: bool = Field(
+        False,
+        description="Take simulated participants (`perceptlab simulate`) on panel designs, with "
+        "made-up panel ids: for a test, pilot or load-test server, never a live study.",
+    )
     db_threads: int = Field(
         20,
         ge=1,

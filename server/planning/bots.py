@@ -1,6 +1,7 @@
 """Simulated participants: bots that take part through the same HTTP API as the browser.
 
-Each bot starts a session with a random client id, answers every trial in order and completes.
+Each bot starts a session with a random client id (and, on a panel design, made-up ids of the
+panel's format: `bot_panels.py`), answers every trial in order and completes.
 Every response carries one idempotency key for all its attempts, and is retried (connection
 errors, timeouts, 408/429 and 5xx) until the server acknowledges it or the deadline passes, so a
 server that is killed and restarted mid-run loses nothing and stores nothing twice.
@@ -38,6 +39,7 @@ from pathlib import Path
 from typing import Any
 
 import httpx
+from perceptlab.server.planning.bot_panels import panel_ids, study_ids
 
 _RETRY_STATUS = {408, 429}
 _MAX_BACKOFF_S = 1.0
@@ -78,6 +80,8 @@ class Run:
     choices: Any = None  # simulated_choices.ChoiceClips of a choice design (with its file)
     chooser: Any = None  # simulated_choices.ChoiceModel, or None: random choices
     realtime: bool = False
+    config: dict[str, Any] = field(default_factory=dict)  # the page config: the panel's params
+    study: dict[str, str] = field(default_factory=dict)  # the panel's ids of the study itself
 
 
 @dataclass(frozen=True)
@@ -138,6 +142,7 @@ async def simulate(
             _use_model(run, design_file)
         served = (await _request(run, "GET", f"/api/e/{slug}/config")).json()
         run.scales[served["version"]] = (served["scale"], served.get("scales"))
+        run.config, run.study = served, study_ids(served, rng)
         gate = asyncio.Semaphore(concurrency)
         seeds = [rng.getrandbits(64) for _ in range(participants)]
         started = time.monotonic()
@@ -227,6 +232,7 @@ async def _take_part(run: Run, rng: random.Random) -> bool:
         "client_id": f"sim-{rng.getrandbits(96):024x}",
         "resume_secret": f"{rng.getrandbits(192):048x}",
         "simulated": True,
+        "panel": panel_ids(run.config, run.study, rng),
     }
     state = (await _request(run, "POST", f"/api/e/{run.slug}/participants", json=start)).json()
     token = state["token"]

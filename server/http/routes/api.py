@@ -38,6 +38,7 @@ from perceptlab.server.participation.responses import (
     plays_seen,
     save_response,
 )
+from perceptlab.server.participation.simulated import admit_simulated
 from perceptlab.server.schemas import (
     CalibrationCreate,
     CompletionPublic,
@@ -104,6 +105,7 @@ def _start(
     )
     salt = installation_secret(session)
     arrival = Arrival(panel=body.panel, user_agent=user_agent, address=address, salt=salt)
+    admit_simulated(served.design, body, settings.allow_simulated)
     participant, secret = start_or_resume(session, served, body, arrival)
     design = registry.design_of(participant.version_id, session)
     base = settings.clip_base_url
