@@ -4,7 +4,9 @@ A design lists its stimuli as :class:`ClipSpec` rows; :func:`build_clips` render
 model named by ``make["model"]`` through :func:`~.clip_file.render_clip` (the one function
 that writes clips, also used to render clips on demand), writes the clip, its curve CSV beside it
 (same stem, ``.csv``) and ``manifest.csv`` in ``out_dir``. ``make.model: external`` marks a video
-of your own (:data:`EXTERNAL`): it is checked and listed, never rendered or overwritten.
+of your own (:data:`EXTERNAL`): it is checked and listed, never rendered or overwritten. Once
+every clip is rendered, the clips it renders are padded to one size (:mod:`~.padding`), so that
+their sizes tell no level apart; the manifest records the padded files' sha256.
 
 Manifest columns: ``stimulus, file, curve, fps, frames, sha256, spec_hash``, then one column per
 factor (union over the specs, in first-seen order). ``spec_hash`` covers the spec, the render
@@ -43,6 +45,7 @@ from perceptlab.stimuli.pipeline.clip_file import (
     models,
     render_clip,
 )
+from perceptlab.stimuli.pipeline.padding import pad_all
 from perceptlab.stimuli.pipeline.video import CODECS
 from perceptlab.stimuli.pipeline.workers import default_jobs, run_tasks
 
@@ -81,8 +84,10 @@ def _code_hash() -> str:
     digest = hashlib.sha256()
     for path in sorted([*root.rglob("*.py"), *root.glob("data/**/*")]):
         name = path.relative_to(root).as_posix()
-        # this module only orders the work; clips rendered already are not in the package
-        if path.is_file() and name != "pipeline/build.py" and not name.startswith("clips/"):
+        # this module only orders the work, and every build pads the clips again; clips
+        # rendered already are not in the package
+        skipped = ("pipeline/build.py", "pipeline/padding.py")
+        if path.is_file() and name not in skipped and not name.startswith("clips/"):
             digest.update(name.encode())
             digest.update(path.read_bytes())
     return digest.hexdigest()
@@ -317,6 +322,7 @@ def build_clips(
             todo.append((spec, digest))
     try:
         _render_all(todo, rows, out_dir, fps, width, height, len(specs), progress, jobs)
+        _pad(specs, rows, out_dir)
     finally:
         ordered = []
         for spec in specs:
@@ -326,6 +332,18 @@ def build_clips(
                 )
         _write_manifest(manifest, ordered, factors)
     return manifest
+
+
+def _pad(specs: Sequence[ClipSpec], rows: dict[str, dict[str, str]], out_dir: Path) -> None:
+    """Pad the rendered clips to one size (your own videos are left as they are) and record
+    the sha256 of each clip rewritten."""
+    rendered = {
+        out_dir / spec.file: spec.stimulus
+        for spec in specs
+        if spec.make.get("model") != EXTERNAL and spec.stimulus in rows
+    }
+    for path in pad_all(rendered):
+        rows[rendered[path]]["sha256"] = file_sha256(path)
 
 
 def _affinity(spec: ClipSpec) -> str:

@@ -2,7 +2,8 @@
 
 :func:`render_clip` is the one place a clip is rendered to disk: :func:`~.build.build_clips` calls
 it for every clip it renders, and a server rendering clips on demand calls it too, so a clip
-rendered either way has the same bytes (for the same ``make``, fps and size).
+rendered either way has the same bytes (for the same ``make``, fps and size) up to the padding
+a build appends.
 
 Notes
 -----
@@ -11,7 +12,8 @@ Notes
   :func:`os.replace`. A reader sees no file or the whole file, never part of one; two processes
   rendering the same clip at once each write their own temporary files and the last rename
   wins, with the same bytes. The clip is renamed last, so when it exists its curve CSV does.
-- **Only the make.** The bytes depend on ``make``, fps, width and height alone. The stimulus id
+- **Only the make.** The bytes depend on ``make``, fps, width and height alone (a build then
+  pads its clips to one size, :mod:`~.padding`). The stimulus id
   only names the clip in error messages. The placeholder, whose colours tell clips apart, is
   tinted by the clip file's stem (``s1.mp4`` → ``"s1"``), which the clip's path already gives.
 

@@ -6,7 +6,8 @@ from typing import Annotated
 
 from fastapi import APIRouter, Request
 from fastapi import Path as PathParam
-from fastapi.responses import FileResponse, HTMLResponse, Response
+from fastapi.responses import HTMLResponse, Response
+from perceptlab.server.http.clip_response import ClipResponse
 from perceptlab.server.http.deps import DbDep, RegistryDep, ServedDep
 from perceptlab.server.http.page_config import page_config
 from perceptlab.server.http.templating import person_page, templates
@@ -70,4 +71,4 @@ def clip(
         raise Refusal("not_found", "file", f"no clip '{name}' in this experiment")
     if found.matches(request.headers.get("if-none-match")):
         return Response(status_code=304, headers=found.headers)
-    return FileResponse(found.path, headers=found.headers)
+    return ClipResponse(found.path, headers=found.headers)

@@ -3,13 +3,15 @@ fractional durations (multiples of 0.1 frame)."""
 
 from __future__ import annotations
 
+import hashlib
 import threading
 
 import numpy as np
 import pytest
 from perceptlab.stimuli.pipeline.blink_clip import render_blink
-from perceptlab.stimuli.pipeline.build import ClipSpec, build_clips, file_sha256
+from perceptlab.stimuli.pipeline.build import ClipSpec, build_clips
 from perceptlab.stimuli.pipeline.clip_file import render_clip
+from perceptlab.stimuli.pipeline.padding import natural_size
 
 SMALL = {"fps": 30, "width": 32, "height": 32}
 
@@ -77,8 +79,10 @@ def test_render_clip_writes_what_the_build_writes_whatever_the_stimulus_id(tmp_p
     a = render_clip(make, tmp_path / "one" / "x.mp4", **SMALL, stimulus="another")
     b = render_clip(make, tmp_path / "two" / "x.mp4", **SMALL)
     built = tmp_path / "built" / "x.mp4"
-    assert a.path.read_bytes() == b.path.read_bytes() == built.read_bytes()
-    assert a.sha256 == file_sha256(built)
+    # The build then pads its clips to one size (padding.py): the same bytes before the pad.
+    unpadded = built.read_bytes()[: natural_size(built)]
+    assert a.path.read_bytes() == b.path.read_bytes() == unpadded
+    assert a.sha256 == hashlib.sha256(unpadded).hexdigest()
     assert a.curve.read_bytes() == b.curve.read_bytes() == built.with_suffix(".csv").read_bytes()
     assert sorted(p.name for p in a.path.parent.iterdir()) == ["x.csv", "x.mp4"]  # no temp file
 

@@ -1,4 +1,5 @@
-"""Built clips play in Debian's Chromium (headless): H.264 MP4 and VP9 WebM."""
+"""Built clips, padded to one size, play in Debian's Chromium (headless): H.264 MP4 and VP9
+WebM."""
 
 from __future__ import annotations
 
@@ -46,6 +47,8 @@ def served(tmp_path_factory: pytest.TempPathFactory, browser):
 @pytest.mark.parametrize("name", ["blink.mp4", "smile.webm"])
 def test_clip_plays_to_the_end_in_chromium(served, name: str) -> None:
     page, out = served
+    # Padded by the build to one size (padding.py): what plays here is the padded file.
+    assert (out / "blink.mp4").stat().st_size == (out / "smile.webm").stat().st_size
     info = page.evaluate(PLAY, name)
     assert (info["w"], info["h"]) == (320, 240)
     manifest = (out / "manifest.csv").read_text().splitlines()
