@@ -33,6 +33,21 @@ class Settings(BaseSettings):
     session_starts_per_minute: float = Field(60, gt=0, description="Per client address.")
     session_start_burst: int = Field(30, ge=1)
     rate_limit_exempt: list[str] = Field(default_factory=list, description="Client addresses.")
+    places_per_address: int = Field(
+        3,
+        ge=1,
+        description="Places of a quota that one client address may hold at once with "
+        "participants the panel has not verified (completed or still able to finish); the "
+        "addresses of rate_limit_exempt hold any number.",
+    )
+    prolific_api_token: str | None = Field(
+        None,
+        description="A Prolific API token: a Prolific design then admits only a PROLIFIC_PID "
+        "with an active submission in the study named by the link's STUDY_ID.",
+    )
+    prolific_api_url: str | None = Field(
+        None, description="Another service than Prolific's own API (the tests' loopback one)."
+    )
     allow_simulated: bool = Field(
         False,
         description="Take simulated participants (`perceptlab simulate`) on panel designs, with "

@@ -78,7 +78,7 @@ def test_the_access_log_of_four_workers_holds_no_secret(sqlite_url, experiments_
         "4",
         PERCEPTLAB_RATE_LIMIT_EXEMPT='["127.0.0.1"]',
     )
-    pid, study, session_id = "PIDsecret5f1e2d3c4b5a6978", "STUDYsecret77", "SESSIONsecret99"
+    pid, study, session_id = "5ec7e7005f1e2d3c4b5a6978", "STUDYsecret77", "SESSIONsecret99"
     secrets = {pid, study, session_id, ADMIN_TOKEN}
     try:
         query = f"PROLIFIC_PID={pid}&STUDY_ID={study}&SESSION_ID={session_id}"

@@ -33,6 +33,7 @@ URL_PARAMETERS = (
 DEVICES = ("desktop", "tablet", "mobile")  # Create a draft study: device_compatibility
 # Submissions > List study submissions: SubmissionShortStatus. Only these can still be reviewed.
 AWAITING_REVIEW = "AWAITING REVIEW"
+ACTIVE = "ACTIVE"  # a participant taking the study now
 # Submissions > Approve or reject a submission: rejection_category, required with REJECT (the
 # values as Prolific's own command-line client, prolific-oss/cli, lists them).
 REJECTION_CATEGORIES = (
@@ -54,7 +55,12 @@ RETRIES = 3  # a 429 is answered before anything is done, so sending again is sa
 
 
 class ProlificError(RuntimeError):
-    """Prolific refused a request, or could not be reached; the message says which and why."""
+    """Prolific refused a request, or could not be reached; the message says which and why.
+    `status` is Prolific's HTTP status (None when it could not be reached)."""
+
+    def __init__(self, message: str, status: int | None = None) -> None:
+        super().__init__(message)
+        self.status = status
 
 
 class Prolific:
@@ -67,13 +73,21 @@ class Prolific:
     ...     api.publish(study["id"])
     """
 
-    def __init__(self, token: str, base_url: str = DEFAULT_URL, *, timeout: float = 30.0) -> None:
+    def __init__(
+        self,
+        token: str,
+        base_url: str = DEFAULT_URL,
+        *,
+        timeout: float = 30.0,
+        retries: int = RETRIES,
+    ) -> None:
         if not token.strip():
             raise ProlificError(f"{TOKEN_ENV} is empty")
         parts = urlsplit(base_url)
         if parts.scheme not in ("http", "https") or not parts.netloc:
             raise ProlificError(f"{URL_ENV}: '{base_url}' is not an http(s) URL")
         self.base_url = base_url.rstrip("/")
+        self.retries = retries
         self._origin = (parts.scheme, parts.netloc)
         self._http = httpx.Client(
             base_url=self.base_url,
@@ -122,8 +136,18 @@ class Prolific:
     # A long list comes in pages: `_links.next.href` and `meta.count`, the pagination of every
     # Prolific list (as Prolific's own command-line client reads it); every page is read.
     def submissions(self, study_id: str) -> list[dict[str, Any]]:
+        return self._every_page(f"/api/v1/studies/{_id(study_id)}/submissions/")
+
+    # Submissions > List submissions: GET /api/v1/submissions/?study={id}&status=ACTIVE, the
+    # submissions of a study in progress ("Filter by submission status ... ACTIVE"), in the same
+    # pages; each has `participant_id`. Returns those participant ids.
+    def active_participants(self, study_id: str) -> set[str]:
+        url = f"/api/v1/submissions/?study={_id(study_id)}&status={ACTIVE}"
+        return {str(item.get("participant_id")) for item in self._every_page(url)}
+
+    def _every_page(self, first: str) -> list[dict[str, Any]]:
         results: list[dict[str, Any]] = []
-        url: str | None = f"/api/v1/studies/{_id(study_id)}/submissions/"
+        url: str | None = first
         seen = set()
         total = None
         while url is not None and url not in seen:
@@ -188,12 +212,12 @@ class Prolific:
         return href
 
     def _call(self, method: str, url: str, body: dict | None = None) -> Any:
-        for attempt in range(RETRIES + 1):
+        for attempt in range(self.retries + 1):
             try:
                 response = self._http.request(method, url, json=body)
             except httpx.HTTPError as error:
                 raise ProlificError(f"cannot reach Prolific at {self.base_url}: {error}") from None
-            if response.status_code == 429 and attempt < RETRIES:
+            if response.status_code == 429 and attempt < self.retries:
                 time.sleep(_retry_after(response))
                 continue
             _check(response, method, urlsplit(url).path or url)
@@ -231,9 +255,12 @@ def _check(response: httpx.Response, method: str, path: str) -> None:
     if response.status_code == 401:
         raise ProlificError(
             f"Prolific refused the token (401){said.rstrip('.')}. Check {TOKEN_ENV}: a token "
-            "can be deleted, or belong to another workspace"
+            "can be deleted, or belong to another workspace",
+            401,
         )
-    raise ProlificError(f"Prolific answered {response.status_code} to {method} {path}{said}")
+    raise ProlificError(
+        f"Prolific answered {response.status_code} to {method} {path}{said}", response.status_code
+    )
 
 
 def _describe(body: Any) -> str:

@@ -5,6 +5,8 @@
   browser's own id; a second panel id from one browser is flagged (`same_browser_as`). A start
   without the panel's id is refused, unless it is a *pilot*: a try-out that never counts in
   quotas or cell balance (``pilot: true``, the page's ``?pilot`` parameter).
+- A panel id must have its panel's format (`FORMATS`) and is stored in the panel's case
+  (`CASE`): a Prolific id is 24 hex digits, kept in lower case.
 - On a link design the participant is the browser's random id.
 - A session is resumed through a new start only by the browser that holds its resume secret
   (sent by the page with every start; the server keeps its SHA-256). A known id without it is
@@ -26,10 +28,19 @@ from perceptlab.server.refusal import Refusal
 from perceptlab.server.schemas import ParticipantCreate
 from perceptlab.server.store.models import Participant
 
-# What a panel id may look like: letters, digits and _ . @ + - (a Prolific id is 24 hex digits,
-# an MTurk worker id upper-case letters and digits). An unfilled placeholder such as
-# {{%PROLIFIC_PID%}} is not one.
+# What a panel id may look like, after `CASE` (an unfilled placeholder such as {{%PROLIFIC_PID%}}
+# is none of them). Prolific's ids are 24 hex digits; MTurk's worker ids are its API's
+# CustomerId, `^A[A-Z0-9]+$` of at most 64 characters; a custom panel's, letters, digits and
+# _ . @ + -.
 PANEL_ID = re.compile(r"[A-Za-z0-9_.@+-]{1,100}")
+FORMATS = {
+    "prolific": (re.compile(r"[0-9a-f]{24}"), "24 hexadecimal digits"),
+    "mturk": (re.compile(r"A[A-Z0-9]{1,63}"), "an A and up to 63 capital letters and digits"),
+    "custom": (PANEL_ID, "up to 100 letters, digits and _ . @ + -"),
+}
+# Panels whose ids do not depend on case: an id is stored in this case, so a copy of a real id in
+# the other case is the same person, not a second one.
+CASE = {"prolific": str.lower, "mturk": str.upper}
 
 
 @dataclass(frozen=True)
@@ -37,6 +48,7 @@ class Identity:
     client_id: str  # who takes part, as stored: `prolific:<PID>`, a browser's id, `pilot:<id>`
     browser_id: str  # the id the browser keeps
     pilot: bool = False
+    panel_id: str | None = None  # the panel's id, in the panel's case (None: no panel)
 
 
 def identify(design: Design, visit: ParticipantCreate) -> Identity:
@@ -55,13 +67,27 @@ def identify(design: Design, visit: ParticipantCreate) -> Identity:
             f"this study is taken through {panel_name(design)}: please open it from there "
             f"(its link carries your {id_param})",
         )
-    if PANEL_ID.fullmatch(panel_id) is None:
+    member = panel_member(design, panel_id)
+    if member is None:
+        _, described = FORMATS[design.recruitment]
         raise Refusal(
-            "invalid", where, f"{id_param} is not a valid participant id: check the study's link"
+            "invalid",
+            where,
+            f"{id_param} is not a valid {panel_name(design)} id ({described}): check the "
+            "study's link",
         )
     if design.recruitment == "mturk" and visit.panel.get("assignmentId") == MTURK_PREVIEW:
         raise Refusal("excluded", "panel.assignmentId", "accept the task first to start the study")
-    return Identity(f"{design.recruitment}:{panel_id}", visit.client_id)
+    return Identity(f"{design.recruitment}:{member}", visit.client_id, panel_id=member)
+
+
+def panel_member(design: Design, panel_id: str) -> str | None:
+    """The panel's id as stored (in the panel's case), or None if it is not one of its ids."""
+    if len(panel_id) > 100:
+        return None
+    member = CASE.get(design.recruitment, str)(panel_id)
+    pattern, _ = FORMATS[design.recruitment]
+    return member if pattern.fullmatch(member) else None
 
 
 def new_secret() -> str:

@@ -7,9 +7,13 @@ from dataclasses import dataclass, replace
 
 from perceptlab.server.catalog.clips import MISSING, ClipLibrary
 from perceptlab.server.catalog.registry import Served
+from perceptlab.server.config import Settings
 from perceptlab.server.design.schedule import PlannedTrial, clip_files, schedule
 from perceptlab.server.design.schema import Design
+from perceptlab.server.panels.protocols import panel_params
+from perceptlab.server.panels.verification import prolific_check
 from perceptlab.server.participation.adaptive import start_procedures
+from perceptlab.server.participation.address_places import refuse_crowded_address
 from perceptlab.server.participation.assignment import assign_cell, lock_experiment
 from perceptlab.server.participation.identity import (
     Identity,
@@ -21,6 +25,7 @@ from perceptlab.server.participation.identity import (
 from perceptlab.server.participation.installation import keyed_hash
 from perceptlab.server.participation.quality import withheld
 from perceptlab.server.participation.recruiting import check_open
+from perceptlab.server.participation.tombstones import refuse_buried
 from perceptlab.server.refusal import Refusal
 from perceptlab.server.schemas import ParticipantCreate, ParticipantPublic, TrialPublic
 from perceptlab.server.store.models import (
@@ -50,6 +55,11 @@ class Arrival:
         """A keyed hash of the address and browser, for the `same_device` exclusion rule."""
         return keyed_hash(self.salt, "device", self.address, self.user_agent)
 
+    @property
+    def address_key(self) -> str:
+        """A keyed hash of the address alone, for the places one address holds."""
+        return keyed_hash(self.salt, "address", self.address)
+
 
 def device_refusal(design: Design, device_class: str) -> str:
     """Why a device is turned away, as stored and said (no one's identity in it)."""
@@ -64,20 +74,30 @@ def find_participant(session: Session, token: str) -> Participant:
 
 
 def start_or_resume(
-    session: Session, served: Served, visit: ParticipantCreate, arrival: Arrival
+    session: Session,
+    served: Served,
+    visit: ParticipantCreate,
+    arrival: Arrival,
+    settings: Settings | None = None,
 ) -> tuple[Participant, str | None]:
     """The participant this start request identifies (`identity.py`), created if new, and the
     resume secret to give the browser (only when the server made it: the page sends its own).
 
     An identity takes an experiment once (any version): a later start resumes it, but only with
     the secret of the browser that started it. People who took an experiment listed in
-    `exclude_participants_of` (by identity or by browser) are turned away.
+    `exclude_participants_of` (by identity or by browser) are turned away, and so is an identity
+    that withdrew or was erased (`tombstones.py`). A new Prolific participant is checked with
+    Prolific when `settings` has a token (`panels/verification.py`); an unverified one counts
+    against its address's places (`address_places.py`).
     """
     design = served.design
     if visit.device_class is not None and visit.device_class not in design.devices:
         raise Refusal("excluded", "device_class", device_refusal(design, visit.device_class))
     identity = identify(design, visit)
-    arrival = replace(arrival, device_class=visit.device_class)
+    panel = arrival.panel
+    if identity.panel_id is not None:  # stored as the panel's id is (its case)
+        panel = {**panel, str(panel_params(design)[0]): identity.panel_id}
+    arrival = replace(arrival, device_class=visit.device_class, panel=panel)
     experiment_id = _experiment_id(session, served)
     existing = _find_by_client(session, [experiment_id], identity.client_id)
     if existing is not None:
@@ -87,10 +107,14 @@ def start_or_resume(
     check_open(session, experiment_id, pilot=identity.pilot)  # paused or closed: no new ones
     if not identity.pilot:
         _refuse_participants_of_excluded(session, design, identity)
+        refuse_buried(session, design.slug, identity, "client_id")
     session.commit()  # end the read: the assignment transaction must begin with its lock
+    # Asked with no connection held (the commit gave it back): Prolific may take a moment.
+    verified = _verify(settings, design, identity, arrival)
+    cap = None if verified or identity.pilot else _address_cap(settings, arrival)
     secret = visit.resume_secret or new_secret()
     try:
-        participant = _create(session, served, experiment_id, identity, secret, arrival)
+        participant = _create(session, served, experiment_id, identity, secret, arrival, cap)
         participant.simulated = visit.simulated
         session.commit()
     except IntegrityError:  # the same identity started twice at once: keep the first
@@ -98,6 +122,24 @@ def start_or_resume(
         existing = _find_by_client(session, [experiment_id], identity.client_id)
         return check_resume(existing, visit.resume_secret, design), None
     return participant, None if visit.resume_secret else secret
+
+
+def _verify(
+    settings: Settings | None, design: Design, identity: Identity, arrival: Arrival
+) -> bool:
+    """Whether the panel confirmed this new participant (a Refusal if it denies them)."""
+    check = prolific_check(settings) if settings is not None else None
+    if check is None or design.recruitment != "prolific" or identity.panel_id is None:
+        return False
+    check.admit(design.slug, arrival.panel.get("STUDY_ID"), identity.panel_id)
+    return True
+
+
+def _address_cap(settings: Settings | None, arrival: Arrival) -> int | None:
+    """How many unverified places the arrival's address may hold (None: any number)."""
+    if settings is None or arrival.address in settings.rate_limit_exempt:
+        return None
+    return settings.places_per_address
 
 
 def _find_by_client(session: Session, experiment_ids: list[int], client_id: str):
@@ -150,9 +192,12 @@ def _create(
     identity: Identity,
     secret: str,
     arrival: Arrival,
+    cap: int | None,
 ) -> Participant:
     design = served.design
     lock_experiment(session, experiment_id, start=True)
+    if cap is not None:
+        refuse_crowded_address(session, design, experiment_id, arrival.address_key, cap)
     between = assign_cell(session, design, experiment_id, pilot=identity.pilot)
     seed = secrets.randbelow(2**31)
     planned = schedule(design, seed, between)
@@ -169,6 +214,7 @@ def _create(
         user_agent=arrival.user_agent[:512],
         panel=arrival.panel,
         device=arrival.device,
+        address=arrival.address_key,
         completion_code=_completion_code(design, identity),
         device_class=arrival.device_class,
         min_seconds=_playing_time(served, planned),

@@ -9,7 +9,7 @@ from perceptlab.server.catalog.registry import Served
 from perceptlab.server.design.schedule import between_cells
 from perceptlab.server.panels.protocols import panel_params
 from perceptlab.server.participation.assignment import cell_key, places
-from perceptlab.server.participation.identity import PANEL_ID
+from perceptlab.server.participation.identity import panel_member
 from perceptlab.server.store.models import Experiment, ExperimentVersion, Participant
 from sqlalchemy import select
 from sqlalchemy.orm import Session
@@ -43,8 +43,9 @@ def visit_state(session: Session, served: Served, query: dict[str, str]) -> Visi
     browser, so its page always loads (a full study is then said when the person agrees)."""
     design = served.design
     id_param, _ = panel_params(design)
-    panel_id = query.get(id_param) if id_param else None
-    if not panel_id or PANEL_ID.fullmatch(panel_id) is None:
+    sent = query.get(id_param) if id_param else None
+    panel_id = panel_member(design, sent) if sent else None
+    if panel_id is None:
         return "new"
     experiment_id = session.get(ExperimentVersion, served.version_id).experiment_id
     found = session.execute(

@@ -9,7 +9,13 @@
 An erasure removes the participant's responses, events, questionnaire answers and trials and
 the participant row itself (which holds the calibration, the panel's ids, the browser and the
 device hash), and forgets it as another session's `same_browser_as`. What is logged
-(:class:`Erasure`) says which study, when, why and how many rows: never who.
+(:class:`Erasure`) says which study, when, why and how many rows: never who. A tombstone
+(`tombstones.py`) keeps the identity from starting the study again; on SQLite the WAL is then
+checkpointed, so the erased rows' old pages leave the disk.
+
+An erasure first takes the participant row's write lock: the page's events, heartbeats and
+answers still arriving either finish before it (and are erased with the rest) or wait for it and
+then find nobody (a clean 404, `deps.py`), never a foreign key failing the withdrawal itself.
 """
 
 from __future__ import annotations
@@ -18,7 +24,9 @@ import logging
 
 from perceptlab.server.design.schema import Design
 from perceptlab.server.panels.protocols import RETURN
+from perceptlab.server.participation.tombstones import bury
 from perceptlab.server.refusal import Refusal
+from perceptlab.server.store.db import checkpoint
 from perceptlab.server.store.models import (
     Base,
     Erasure,
@@ -52,6 +60,9 @@ def erase(session: Session, participant: Participant, reason: str) -> dict[str, 
         .where(ExperimentVersion.id == participant.version_id)
     )
     number = participant.id
+    # The row's write lock (PostgreSQL; SQLite has one writer): a concurrent insert referring
+    # to it commits before this or waits for it, so none is left to fail the delete below.
+    session.execute(select(Participant.id).where(Participant.id == number).with_for_update())
     counts: dict[str, int] = {}
     for table in _rows():
         result = session.execute(delete(table).where(table.c.participant_id == number))
@@ -65,6 +76,7 @@ def erase(session: Session, participant: Participant, reason: str) -> dict[str, 
         delete(Participant).where(Participant.id == number)
     ).rowcount
     session.add(Erasure(experiment=slug, reason=reason, rows=counts))
+    bury(session, slug, participant, reason)
     log.info("erased one participant of %s (%s): %s", slug, reason, counts)
     return counts
 
@@ -79,6 +91,8 @@ def withdraw(session: Session, participant: Participant, design: Design) -> dict
     elif participant.withdrawn_at is None:
         participant.withdrawn_at = utcnow()
     session.commit()
+    if design.withdrawal == "delete":
+        checkpoint(session)
     return {"deleted": design.withdrawal == "delete", "panel_return": design.recruitment in RETURN}
 
 

@@ -94,6 +94,8 @@ class Participant(Base):
     panel: Mapped[dict[str, Any]] = mapped_column(default=dict)
     # A hash of the address and browser: the same device under two ids can be screened out.
     device: Mapped[str] = mapped_column(String(32), default="", server_default="")
+    # A keyed hash of the address alone: how many places one address holds (`address_places.py`).
+    address: Mapped[str] = mapped_column(String(32), default="", server_default="")
     # The id the browser keeps (for a panel design `client_id` is the panel's id instead), and
     # the earlier participant of the experiment who started in that browser under another id.
     browser_id: Mapped[str] = mapped_column(String(128), default="", server_default="", index=True)
@@ -246,6 +248,18 @@ class Erasure(Base):
     experiment: Mapped[str] = mapped_column(String(64))
     reason: Mapped[str] = mapped_column(String(32))  # "withdrawn" | "request"
     rows: Mapped[dict[str, Any]]
+    at: Mapped[datetime] = mapped_column(default=utcnow)
+
+
+class Tombstone(Base):
+    """That an identity withdrew from an experiment or was erased from it, so it cannot start it
+    again: a keyed hash of the experiment and the identity (`tombstones.py`), nothing personal."""
+
+    __tablename__ = "tombstones"
+
+    key: Mapped[str] = mapped_column(String(64), primary_key=True)
+    experiment: Mapped[str] = mapped_column(String(64))
+    reason: Mapped[str] = mapped_column(String(32))  # as the Erasure's: "withdrawn" | "request"
     at: Mapped[datetime] = mapped_column(default=utcnow)
 
 

@@ -82,6 +82,17 @@ REJECTION_CATEGORIES = {
     "UNSUPP_DEVICE",
     "OTHER",
 }
+# Submissions > The submission object: its statuses.
+SUBMISSION_STATUSES = {
+    "RESERVED",
+    "ACTIVE",
+    "TIMED-OUT",
+    "AWAITING REVIEW",
+    "APPROVED",
+    "RETURNED",
+    "REJECTED",
+    "SCREENED OUT",
+}
 PLACEHOLDERS = ("{{%PROLIFIC_PID%}}", "{{%STUDY_ID%}}", "{{%SESSION_ID%}}")
 
 
@@ -123,6 +134,12 @@ class State:
         }
         self.submissions[submission["id"]] = submission
         return submission
+
+    def add_study(self, external_study_url: str, status: str = "ACTIVE") -> dict:
+        """A published study of this account whose link is `external_study_url`."""
+        study = {"id": new_id(), "external_study_url": external_study_url, "status": status}
+        self.studies[study["id"]] = study
+        return study
 
     def mutations(self) -> list[tuple[str, str, object]]:
         return [request for request in self.requests if request[0] != "GET"]
@@ -200,6 +217,29 @@ def create_app(state: State) -> FastAPI:
         }
         short = [{k: v for k, v in s.items() if k != "study_id"} for s in page]
         return {"results": short, "_links": links, "meta": {"count": len(mine)}}
+
+    # Submissions > List submissions: filtered by `study` and `status` (case-insensitive,
+    # "underscore normalization": AWAITING_REVIEW is "AWAITING REVIEW"), in pages of `page_size`
+    # (default 20) numbered from 1 by `page`, with `_links.next` and `meta.count` as every list.
+    @app.get("/api/v1/submissions/")
+    async def list_all_submissions(
+        request: Request, study: str = "", status: str = "", page: int = 1, page_size: int = 0
+    ):
+        wanted = status.upper().replace("_", " ")
+        if wanted and wanted not in SUBMISSION_STATUSES:
+            raise Refused(400, {"status": [f"'{status}' is not a valid choice."]})
+        mine = [
+            s
+            for s in state.submissions.values()
+            if (not study or s["study_id"] == study) and (not wanted or s["status"] == wanted)
+        ]
+        size = page_size or state.page_size
+        chunk = mine[(page - 1) * size : page * size]
+        following = None
+        if page * size < len(mine):
+            following = str(request.url.include_query_params(page=page + 1, page_size=size))
+        links = {"self": {"href": str(request.url)}, "next": {"href": following}}
+        return {"results": chunk, "_links": links, "meta": {"count": len(mine)}}
 
     # Submissions > Approve or reject a submission: idempotent; REJECT needs a message of 100
     # characters or more and a rejection_category.

@@ -111,8 +111,8 @@ def test_the_other_screens_have_no_violations(page, live_server, axe):
         wait_screen(page, "problem")
         axe(label)
 
-    finish_on_panel(live_server, "a11y-done")
-    page.goto(f"{live_server.url}/e/prolific-test?PROLIFIC_PID=a11y-done")
+    finish_on_panel(live_server, "a11d0e000000000000000000")
+    page.goto(f"{live_server.url}/e/prolific-test?PROLIFIC_PID=a11d0e000000000000000000")
     wait_screen(page, "finished")
     axe("finished, back at the link")
 

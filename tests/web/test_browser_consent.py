@@ -119,7 +119,8 @@ def test_withdrawing_asks_first_then_erases_every_row_and_logs_no_one(page, live
 
 
 def test_withdrawing_under_keep_keeps_the_answers_marked_and_no_second_start(page, live_server):
-    link = f"{live_server.url}/e/people-panel?PROLIFIC_PID=keeper1&STUDY_ID=s&SESSION_ID=x"
+    person = "cee0e0000000000000000001"
+    link = f"{live_server.url}/e/people-panel?PROLIFIC_PID={person}&STUDY_ID=s&SESSION_ID=x"
     page.goto(link)
     wait_screen(page, "consent")
     page.keyboard.press("Enter")

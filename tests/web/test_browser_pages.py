@@ -58,13 +58,13 @@ def test_a_full_panel_study_says_so_before_the_consent_and_lets_running_sessions
     try:
         url = f"{server.url}/api/e/quota-panel/participants"
         for number in range(30):  # three cells of ten: every place is taken
-            body = {"client_id": uuid.uuid4().hex, "panel": {"PROLIFIC_PID": f"p{number}"}}
+            body = {"client_id": uuid.uuid4().hex, "panel": {"PROLIFIC_PID": f"{number:024x}"}}
             assert httpx.post(url, json=body).status_code == 200
-        reply = page.goto(f"{server.url}/e/quota-panel?PROLIFIC_PID=newcomer")
+        reply = page.goto(f"{server.url}/e/quota-panel?PROLIFIC_PID=0000000000000000000000ee")
         assert_person_page(page, 403, reply, "This study takes no more participants")
         assert "please return your submission on Prolific" in page.inner_text("main")
         # Someone already taking part is not turned away: their page loads and resumes.
-        reply = page.goto(f"{server.url}/e/quota-panel?PROLIFIC_PID=p3")
+        reply = page.goto(f"{server.url}/e/quota-panel?PROLIFIC_PID={3:024x}")
         assert reply.status == 200
         wait_screen(page, "instructions")  # this design asks for no consent
     finally:
@@ -72,9 +72,10 @@ def test_a_full_panel_study_says_so_before_the_consent_and_lets_running_sessions
 
 
 def test_a_finished_panel_participant_who_comes_back_gets_the_finished_page(page, live_server):
-    finish_on_panel(live_server, "done1")
+    person = "d0000000000000000000d0e1"
+    finish_on_panel(live_server, person)
     # Back at the study's link in another browser (no token kept): not the consent again.
-    reply = page.goto(f"{live_server.url}/e/prolific-test?PROLIFIC_PID=done1&STUDY_ID=s")
+    reply = page.goto(f"{live_server.url}/e/prolific-test?PROLIFIC_PID={person}&STUDY_ID=s")
     assert reply.status == 200
     assert page.inner_text("h1") == "You have finished this study"
     assert "you may close this window" in page.inner_text("main")

@@ -42,8 +42,8 @@ def test_the_participant_is_the_panel_id_and_the_client_id_only_the_browsers(cli
     # Another client id with the same panel id is the same person, not a second session.
     again = begin(client, "prolific-test", prolific=person, browser="browser-b")
     assert again.status_code == 403 and state["token"] not in again.text
-    worker = started(client, "mturk-test", browser="b-1", workerId="W42", assignmentId="A7")
-    assert participant(client, worker).client_id == "mturk:W42"
+    worker = started(client, "mturk-test", browser="b-1", workerId="A1W42", assignmentId="A7")
+    assert participant(client, worker).client_id == "mturk:A1W42"
     member = started(client, "custom-test", browser="b-2", pid="member-42")
     assert participant(client, member).client_id == "custom:member-42"
 
@@ -115,7 +115,9 @@ def test_a_start_without_a_valid_panel_id_is_refused_clearly(client):
     unfilled = begin(client, "prolific-test", prolific="{{%PROLIFIC_PID%}}")
     assert unfilled.status_code == 422
     assert unfilled.json()["detail"][0]["loc"] == ["panel", "PROLIFIC_PID"]
-    preview = begin(client, "mturk-test", workerId="W1", assignmentId="ASSIGNMENT_ID_NOT_AVAILABLE")
+    preview = begin(
+        client, "mturk-test", workerId="A1W1", assignmentId="ASSIGNMENT_ID_NOT_AVAILABLE"
+    )
     assert preview.status_code == 403 and "accept the task" in preview.json()["detail"][0]["msg"]
     assert begin(client, "custom-test", wave="3").status_code == 403  # no `pid`
 
@@ -162,7 +164,7 @@ def test_codes_are_per_participant_and_listed_with_the_panel_ids(client, capsys,
     worker = started(
         client,
         "mturk-test",
-        workerId="W7",
+        workerId="A1W7",
         assignmentId="A9",
         hitId="H3",
         turkSubmitTo="https://panel.test",
@@ -207,7 +209,7 @@ def test_codes_are_per_participant_and_listed_with_the_panel_ids(client, capsys,
     ]
     assert main(["codes", "mturk-test", "--format", "json"]) == 0
     [row] = json.loads(capsys.readouterr().out)["rows"]
-    assert (row["panel_id"], row["assignmentId"], row["hitId"]) == ("W7", "A9", "H3")
+    assert (row["panel_id"], row["assignmentId"], row["hitId"]) == ("A1W7", "A9", "H3")
     assert "turkSubmitTo" not in row
     assert main(["codes", "no-such-study"]) == 1
     assert main(["export", "prolific-test", "--columns"]) == 0

@@ -109,7 +109,7 @@ def test_mturk_preview_then_a_session_inside_an_iframe_ends_with_the_form_post(
         posted.append((route.request.url, route.request.post_data))
         route.fulfill(status=200, body="submitted")
 
-    query = "workerId=W42&assignmentId=A7&hitId=H1&turkSubmitTo=https%3A%2F%2Fpanel.test"
+    query = "workerId=A1W42&assignmentId=A7&hitId=H1&turkSubmitTo=https%3A%2F%2Fpanel.test"
     hit_file, hit_url = live_server.panel_page
     hit_file.write_text(f'<iframe id="hit" src="{base}?{query}" width="900" height="700"></iframe>')
     context.route("https://panel.test/**", submit)
