@@ -19,6 +19,7 @@ from perceptlab.server.design.schema import Calibration, Design, NamedScale, Pla
 from perceptlab.server.http.markdown import render_markdown
 from perceptlab.server.messages import Texts
 from perceptlab.server.panels.protocols import MTURK_PREVIEW, no_consent_url, panel_params
+from perceptlab.server.participation.entry import Entry
 from pydantic import BaseModel, Field
 
 
@@ -74,6 +75,11 @@ class PageConfig(BaseModel):
     questions: list[Question]
     language: str
     messages: dict[str, str] = Field(description="the message catalog in the design's language")
+    entry: Entry | None = Field(
+        None,
+        description="why a newcomer cannot start now (the page says so before its consent); "
+        "only in the config a page is rendered with (`/e/{slug}`)",
+    )
 
 
 def page_config(design: Design, version: int) -> PageConfig:

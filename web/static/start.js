@@ -1,6 +1,7 @@
 // The way into a session: the panel's preview, a device the design leaves out, a resumed session
-// (this browser has its token), consent (or its refusal), the questions asked before, the screen
-// calibration and the instructions, up to the first trial (timeline.js).
+// (this browser has its token), a study a newcomer cannot start now, consent (or its refusal),
+// the questions asked before, the screen calibration and the instructions, up to the first trial
+// (timeline.js).
 
 import { calibrate } from "./calibration.js";
 import { deviceClass, deviceLeftOut, isTouch, touchKeys } from "./device.js";
@@ -27,8 +28,16 @@ export async function start(session) {
       session.store.remove(`token.${session.clientId()}`);
     }
   }
+  if (config.entry) return cannotStart(session, config.entry);
   // The texts are in the page (the embedded config holds the rest): no consent text, no consent.
   screens.show(session.$("consent-text").textContent.trim() ? "consent" : "instructions");
+}
+
+// Paused, closed, or a panel's link without its id (the server's `entry`): said on this first
+// screen, instead of a consent that would be refused after "I agree".
+function cannotStart(session, { problem, panel, param }) {
+  session.$("closed-text").textContent = t(`entry.${problem}`, { panel, param });
+  session.screens.show("closed");
 }
 
 async function resume(session) {

@@ -7,14 +7,20 @@ from typing import Annotated
 from fastapi import APIRouter, Request
 from fastapi import Path as PathParam
 from fastapi.responses import HTMLResponse, Response
+from perceptlab.server.catalog.registry import Served
 from perceptlab.server.http.clip_response import ClipResponse
 from perceptlab.server.http.deps import DbDep, RegistryDep, ServedDep
 from perceptlab.server.http.page_config import page_config
 from perceptlab.server.http.templating import person_page, templates
 from perceptlab.server.messages import Texts
 from perceptlab.server.panels.protocols import full_message, panel_name
+from perceptlab.server.participation.entry import entry_problem, recruiting_of
+from perceptlab.server.participation.recruiting import State
 from perceptlab.server.participation.visits import ever_served, visit_state
 from perceptlab.server.refusal import Refusal
+from perceptlab.server.store.db import Database
+from sqlalchemy.exc import DBAPIError
+from sqlalchemy.exc import TimeoutError as PoolTimeout
 
 __all__ = ["router", "templates"]
 router = APIRouter()
@@ -35,7 +41,9 @@ async def experiment(
     switches to their own version's config if it differs (see `page_config`).
 
     Before that, a person is told on a page of its own when the study is unknown, has ended, is
-    full, or when the panel id in the link has already finished it (errors.py renders them)."""
+    full, or when the panel id in the link has already finished it (errors.py renders them).
+    When a newcomer cannot start (paused, closed, a panel link without its id: `entry.py`),
+    the config says so and the page shows it instead of the consent."""
     served = registry.get(slug)
     if served is None:
         if await db.run(ever_served, slug):
@@ -45,7 +53,6 @@ async def experiment(
     request.state.language = served.design.language
     request.state.texts = Texts(served.design.language, served.design.texts)
     query = dict(request.query_params)
-    # The page of a link study needs no database: it loads while the database is away.
     if served.design.recruitment != "link" and "pilot" not in query:
         visit = await db.run(visit_state, served, query)
         if visit == "finished":
@@ -53,11 +60,27 @@ async def experiment(
         if visit == "full":
             raise Refusal("closed", "slug", full_message(served.design))
     config = page_config(served.design, served.version_number)
+    config.entry = entry_problem(served.design, await _recruiting(db, served), query)
     # The texts are in the page itself; the embedded JSON holds the rest of the config.
     context = {"page": config, "config": config.model_dump(mode="json", exclude={"texts"})}
     context["panel_name"] = panel_name(served.design)
     context["withdrawal"] = served.design.withdrawal
     return person_page(request, "experiment.html", context)
+
+
+async def _recruiting(db: Database, served: Served) -> State:
+    """Whether the study takes newcomers. The page of a link study loads while the database is
+    away: it is then taken as open (a start says what is wrong once the database is back)."""
+    if served.design.recruitment != "link":
+        return await db.run(recruiting_of, served)
+    try:
+        return await db.run(recruiting_of, served)
+    except (DBAPIError, PoolTimeout):
+        return "open"
+    except Refusal as refusal:  # the server is busy (`Database.run`)
+        if refusal.kind != "unavailable":
+            raise
+        return "open"
 
 
 @router.api_route("/e/{slug}/clips/{name}", methods=["GET", "HEAD"], include_in_schema=False)
