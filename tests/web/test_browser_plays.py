@@ -116,3 +116,38 @@ def test_a_reload_without_this_browsers_record_takes_the_servers_count(page, liv
     rate_likert(page, 2, 3)
     wait_screen(page, "done")
     assert [row["plays"] for row in exported(live_server)] == ["1", "1", "1"]
+
+
+def switch_tab(page) -> None:
+    """The page hidden and shown again, as a tab switch does (headless Chromium keeps every tab
+    visible, so the document says hidden and the page gets the events a switch sends)."""
+    page.evaluate(
+        """() => {
+            const hidden = (value) => {
+                Object.defineProperty(document, "hidden", { value, configurable: true });
+                const visibility = { value: value ? "hidden" : "visible", configurable: true };
+                Object.defineProperty(document, "visibilityState", visibility);
+                document.dispatchEvent(new Event("visibilitychange"));
+            };
+            hidden(true);
+            window.dispatchEvent(new Event("blur"));
+            hidden(false);
+            window.dispatchEvent(new Event("focus"));
+        }"""
+    )
+
+
+def test_switching_tabs_after_the_play_keeps_the_trial_as_it_is(page, live_server):
+    count_plays(page)
+    begin(page, live_server.url)
+    play_and_wait(page, 0)
+    switch_tab(page)
+    page.wait_for_selector("body[data-outbox='0']")  # the page has read the session again
+    no_second_play(page, 0)
+    page.keyboard.press("3")
+    play_and_wait(page, 1)
+    page.keyboard.press("4")
+    rate_likert(page, 2, 5)
+    wait_screen(page, "done")
+    assert [row["plays"] for row in exported(live_server)] == ["1", "1", "1"]
+    assert plays_of(page) == 3
