@@ -109,8 +109,10 @@ def start_or_resume(
         _refuse_participants_of_excluded(session, design, identity)
         refuse_buried(session, design.slug, identity, "client_id")
     session.commit()  # end the read: the assignment transaction must begin with its lock
-    # Asked with no connection held (the commit gave it back): Prolific may take a moment.
-    verified = _verify(settings, design, identity, arrival)
+    # Asked with no connection held (the commit gave it back): Prolific may take a moment. A
+    # bot's made-up id is on no panel: where the server allows bots it is taken as it comes.
+    bot = visit.simulated and settings is not None and settings.allow_simulated
+    verified = bot or _verify(settings, design, identity, arrival)
     cap = None if verified or identity.pilot else _address_cap(settings, arrival)
     secret = visit.resume_secret or new_secret()
     try:

@@ -6,6 +6,8 @@ from __future__ import annotations
 import re
 import uuid
 
+from helpers.prolific_fake import TOKEN as PROLIFIC_TOKEN
+from helpers.prolific_fake import FakeProlific
 from helpers.taking_part import answer_all, app_client, backdate, begin, finish, participant
 from perceptlab.server.data.codes import completion_codes
 from perceptlab.server.data.export import export_rows
@@ -75,3 +77,32 @@ def test_the_too_fast_refusal_is_worded_alike_for_every_session(database_url, ex
             assert finish(client, state).status_code == 200  # later, it completes
         assert refusals[0] == refusals[1]
         assert "faster than its clips" in refusals[0] and not re.search(r"\d", refusals[0])
+
+
+def test_an_allowed_bot_skips_the_prolific_check_but_not_the_id_format(
+    database_url, experiments_dir
+):
+    """With a Prolific token set, a person's made-up PID is refused (no submission); a bot's,
+    where bots are allowed, is not asked about (it is on no panel) but must look like one."""
+    prolific = FakeProlific().start()
+    try:
+        settings = {
+            "prolific_api_token": PROLIFIC_TOKEN,
+            "prolific_api_url": prolific.url,
+            "allow_simulated": True,
+        }
+        with app_client(database_url, experiments_dir, **settings) as client:
+            study = prolific.state.add_study("https://lab.example/e/quota-panel")["id"]
+            person = begin(client, "quota-panel", prolific=uuid.uuid4().hex[:24], STUDY_ID=study)
+            assert person.status_code == 403
+            asked = len(prolific.state.requests)
+            bot = simulated_start(
+                client, "quota-panel", PROLIFIC_PID=uuid.uuid4().hex[:24], STUDY_ID=study
+            )
+            assert bot.status_code == 200, bot.text
+            assert len(prolific.state.requests) == asked  # Prolific was not asked
+            malformed = simulated_start(client, "quota-panel", PROLIFIC_PID="not-a-pid")
+            assert malformed.status_code == 422
+            assert stored(client) == 1
+    finally:
+        prolific.stop()
