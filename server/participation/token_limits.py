@@ -37,6 +37,8 @@ LIMITS: dict[CallKind, Limit] = {
     "reads": Limit(per_minute=60, burst=60),  # an adaptive trial every second, sustained
     "writes": Limit(per_minute=10, burst=20),  # calibration and completion: once or twice
 }
+# Seconds a call refused from memory is held before it is answered (`http/throttle.py`).
+HOLD_S = 1.0
 # Tokens a worker takes from a shared bucket at once: one write per LEASE calls.
 LEASE = 5
 # Leases unspent this long (seconds) are forgotten when there are too many: that tab is gone.
@@ -68,6 +70,7 @@ class TokenLimits:
         # One clock for the buckets and the memory: the buckets' times are shared by processes
         # and hosts, so it is the wall clock.
         self.limits, self.lease, self.clock = limits, lease, clock
+        self.hold_s = HOLD_S
         self.refused = RefusedUntil(clock)
         self._leases: dict[tuple[int, str], tuple[int, float]] = {}  # -> (left, taken at)
         self._lock = threading.Lock()
@@ -94,7 +97,9 @@ class TokenLimits:
             if len(self._leases) >= MAX_LEASES:
                 idle = now - LEASE_IDLE_S
                 self._leases = {k: v for k, v in self._leases.items() if v[1] > idle}
-            self._leases[(participant_id, kind)] = (taken - 1, now)
+            # Another thread of this process may have taken a lease meanwhile: keep both.
+            left = self._leases.get((participant_id, kind), (0, now))[0]
+            self._leases[(participant_id, kind)] = (left + taken - 1, now)
 
     def _spend(self, participant_id: int, kind: str) -> bool:
         with self._lock:

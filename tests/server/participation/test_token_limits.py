@@ -23,9 +23,12 @@ READS = LIMITS["reads"].burst
 
 def frozen(client: TestClient, at: float = 1_000_000.0) -> TestClient:
     """The app's limits on a clock that stands still: no bucket refills and no refusal lapses
-    while the test runs, however slow the machine is."""
+    while the test runs, however slow the machine is; and no hold before a refusal."""
     limits = client.app.state.token_limits
     limits.clock = limits.refused.clock = lambda: at
+    limits.hold_s = (
+        0.0  # refusals from memory answered at once (a flood's pace is bench/flood.py's)
+    )
     return client
 
 
