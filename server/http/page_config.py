@@ -76,9 +76,8 @@ class PageConfig(BaseModel):
     language: str
     messages: dict[str, str] = Field(description="the message catalog in the design's language")
     entry: Entry | None = Field(
-        None,
         description="why a newcomer cannot start now (the page says so before its consent); "
-        "only in the config a page is rendered with (`/e/{slug}`)",
+        "set only in the config a page is rendered with (`/e/{slug}`)"
     )
 
 
@@ -118,6 +117,7 @@ def page_config(design: Design, version: int) -> PageConfig:
         questions=design.questions,
         language=design.language,
         messages=texts.table,
+        entry=None,  # the page's route sets it: it depends on the study's state and the URL
     )
 
 
