@@ -90,6 +90,9 @@ def _stimuli_build(args: argparse.Namespace) -> int:
             height=height,
             progress=not args.quiet,
             jobs=args.jobs,
+            # Not the adaptive grid: a clip rendered on demand is not padded (padding.py), and
+            # a grid clip must have the same bytes either way.
+            pad={s.file for s in design.every_stimulus},
         )
         print(f"{file}: {len(specs)} clips, manifest {manifest}")
     return 0

@@ -6,7 +6,9 @@ that writes clips, also used to render clips on demand), writes the clip, its cu
 (same stem, ``.csv``) and ``manifest.csv`` in ``out_dir``. ``make.model: external`` marks a video
 of your own (:data:`EXTERNAL`): it is checked and listed, never rendered or overwritten. Once
 every clip is rendered, the clips it renders are padded to one size (:mod:`~.padding`), so that
-their sizes tell no level apart; the manifest records the padded files' sha256.
+their sizes tell no level apart (``pad`` may name fewer: clips that are also rendered one at a
+time on demand are left as :func:`render_clip` writes them); the manifest records the padded
+files' sha256.
 
 Manifest columns: ``stimulus, file, curve, fps, frames, sha256, spec_hash``, then one column per
 factor (union over the specs, in first-seen order). ``spec_hash`` covers the spec, the render
@@ -31,7 +33,7 @@ import hashlib
 import json
 import os
 import sys
-from collections.abc import Mapping, Sequence
+from collections.abc import Collection, Mapping, Sequence
 from dataclasses import dataclass
 from functools import lru_cache
 from importlib import resources
@@ -265,6 +267,7 @@ def build_clips(
     height: int = 240,
     progress: bool = True,
     jobs: int | None = None,
+    pad: Collection[str] | None = None,
 ) -> Path:
     """Render every clip of ``specs`` into ``out_dir`` and write ``manifest.csv``.
 
@@ -282,6 +285,9 @@ def build_clips(
         Worker processes rendering clips at once (default: every core this process may use,
         :func:`~.workers.default_jobs`); 1 renders in this process, one clip after the other.
         The clips' bytes are the same whatever the number.
+    pad : Collection[str], optional
+        The files padded to one size once all are rendered (default: every clip rendered;
+        videos of your own are never padded).
 
     Returns
     -------
@@ -322,7 +328,7 @@ def build_clips(
             todo.append((spec, digest))
     try:
         _render_all(todo, rows, out_dir, fps, width, height, len(specs), progress, jobs)
-        _pad(specs, rows, out_dir)
+        _pad([s for s in specs if pad is None or s.file in pad], rows, out_dir)
     finally:
         ordered = []
         for spec in specs:

@@ -1,8 +1,9 @@
 """Clips rendered on demand (server/catalog/rendering.py): real worker processes and real ffmpeg.
 
-An on-demand clip is byte for byte what `perceptlab stimuli build` writes for a stimulus with the
-same make; one file is rendered once however many ask for it; rendering off says what to do; a
-killed worker fails its clip and the pool goes on.
+An on-demand clip is byte for byte what `perceptlab stimuli build` renders for a stimulus with the
+same make (before it pads the design's stimuli to one size, padding.py); one file is rendered
+once however many ask for it; rendering off says what to do; a killed worker fails its clip and
+the pool goes on.
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ from perceptlab.server.catalog.rendering import ClipMissing, Renderer, RenderErr
 from perceptlab.server.config import Settings
 from perceptlab.server.design.adaptive import clip_file
 from perceptlab.server.design.schema import Clips
+from perceptlab.stimuli.pipeline.padding import natural_size
 
 CLIPS = Clips(fps=30, width=128, height=96)
 MAKES = {
@@ -73,7 +75,7 @@ def test_on_demand_clips_are_the_bytes_the_offline_build_writes(tmp_path, render
         path = future.result(timeout=120)
         assert path == (served / files[name]).resolve()
         offline = tmp_path / "clips" / f"{name}.mp4"
-        assert path.read_bytes() == offline.read_bytes(), name
+        assert path.read_bytes() == offline.read_bytes()[: natural_size(offline)], name
         assert path.with_suffix(".csv").read_bytes() == offline.with_suffix(".csv").read_bytes()
     assert sorted(p.name for p in (served / "adaptive").iterdir()) == sorted(
         Path(f).name for file in files.values() for f in (file, file[:-4] + ".csv")
