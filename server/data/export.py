@@ -47,7 +47,8 @@ EXPORTED_AS = {"value": "response"}  # the table's column -> the export's (the a
 SPREAD = "scales"
 RECEIVED = {"received_at": "the server's clock when the response was stored, UTC ISO-8601"}
 SESSION: dict[str, str] = {
-    "completion_code": "the code the session was given at its end (empty until completed)",
+    "completion_code": "the session's code, shown at its end (empty until completed); one the "
+    "design's quality rules held back was not shown (perceptlab codes says why)",
     "completed_at": "when the session was completed (server clock, UTC), empty if not",
     "session_s": "seconds from the start to the completion (server clock)",
     "min_session_s": "seconds the session's clips take to play once each: a completed "

@@ -32,6 +32,8 @@ function analysis(row) {
   return `kept${decided}`;
 }
 
+const held = (row) => Boolean(row.held) && row.decision !== "include";
+
 function rowOf(row) {
   const tr = document.createElement("tr");
   tr.dataset.participant = row.participant;
@@ -55,7 +57,8 @@ function rowOf(row) {
     cell(clock(row.completed_at), "completed"),
     cell(clock(row.withdrawn_at)),
     cell(analysis(row), "analysis"),
-    cell(row.completion_code, "completion-code"),
+    // A code the design's quality rules held back was not shown: say why instead.
+    cell(held(row) ? `held back: ${row.held}` : row.completion_code, "completion-code"),
   );
   return tr;
 }

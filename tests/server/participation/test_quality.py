@@ -6,12 +6,16 @@ and PostgreSQL."""
 
 from __future__ import annotations
 
+import asyncio
+import json
 import uuid
 
 import pytest
+from helpers.servers import LiveServer
 from helpers.taking_part import app_client, backdate, finish, participant, started
 from perceptlab.server.data.codes import completion_codes
 from perceptlab.server.design.loading import DesignError, load_design
+from perceptlab.server.planning.bots import simulate
 from perceptlab.server.review.decisions import decide
 from perceptlab.server.store.models import Trial
 from sqlalchemy import select
@@ -145,6 +149,37 @@ def test_an_approval_by_the_experimenter_releases_the_code(client):
     roster = client.get(f"/admin/e/{SLUG}/participants", headers=admin())
     [entry] = roster.json()["rows"]  # the dashboard's live table says why it was held
     assert entry["held"] == "4 of 4 answers faster than 150 ms"
+
+
+def test_a_bot_is_not_held_to_the_clock_but_to_the_answer_rules(database_url, experiments_dir):
+    settings = {"admin_token": TOKEN, "allow_simulated": True}
+    with app_client(database_url, experiments_dir, **settings) as client:
+        body = {"client_id": "sim-1", "panel": {"PROLIFIC_PID": pid()}, "simulated": True}
+        state = client.post(f"/api/e/{SLUG}/participants", json=body).json()
+        take_part(client, state, values=[4, 4, 4, 4])  # at once, and one rating throughout
+        done = finish(client, state).json()
+        assert done["held"] is True and done["completion_code"] is None
+        [row] = listed(client).values()
+        assert row["flags"].endswith("code held back: the same answer on all 4 trials")
+
+
+@pytest.mark.slow  # `perceptlab serve` in a subprocess
+def test_honest_bots_get_their_codes(database_url, experiments_dir):
+    """Bots rate at random (never one rating throughout, with this seed), answer the catch
+    trial as instructed and take their time to answer: none is held back."""
+    live = LiveServer(database_url, experiments_dir, PERCEPTLAB_ALLOW_SIMULATED="true")
+    live.start()
+    try:
+        design = experiments_dir / f"{SLUG}.yaml"
+        summary = asyncio.run(simulate(live.url, SLUG, 4, 4, seed=5, design_file=design))
+        codes = live.cli("codes", SLUG, "--format", "json")
+    finally:
+        live.stop()
+    assert summary["errors"] == [] and summary["completed"] == 4
+    assert codes.returncode == 0, codes.stderr
+    rows = json.loads(codes.stdout)["rows"]
+    assert [row["completion_code"] for row in rows] == [CODE] * 4
+    assert all("held" not in row["flags"] for row in rows)
 
 
 def write(tmp_path, quality: str):
