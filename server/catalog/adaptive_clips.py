@@ -17,7 +17,8 @@ import logging
 from concurrent.futures import Future
 from pathlib import Path
 
-from perceptlab.server.catalog.clips import MISSING, ClipLibrary
+from perceptlab.server.catalog.clips import MISSING
+from perceptlab.server.catalog.pins import VersionedClips
 from perceptlab.server.catalog.registry import Registry
 from perceptlab.server.catalog.rendering import ClipMissing, Renderer
 from perceptlab.server.design.adaptive import grid_clips
@@ -41,7 +42,7 @@ class AdaptiveClips:
     def rendering(self) -> bool:
         return self.renderer is not None and self.renderer.workers > 0
 
-    def _library(self, design: Design) -> ClipLibrary | None:
+    def _library(self, design: Design) -> VersionedClips | None:
         return self.registry.clips(design.slug)
 
     def _request(self, design: Design, clip: ClipOrder, *, needed: bool) -> Future[Path] | None:
@@ -81,8 +82,17 @@ class AdaptiveClips:
                 self.order_start(served.design)
 
     def check_startable(self, design: Design) -> None:
-        """Refuse a new session of an adaptive design that could not be served its clips:
-        rendering is off and the design's grid of clips is not built."""
+        """Refuse a new session that could not be served its clips: the served version's pinned
+        clips are gone (`pins.py`), or, for an adaptive design, rendering is off and the
+        design's grid of clips is not built."""
+        served = self.registry.get(design.slug)
+        if served is not None and served.clips.gone(served.version_id):
+            # Which clips, and so which levels, is the dashboard's to say, not a participant's.
+            raise Refusal(
+                "closed",
+                "clips",
+                "this study cannot be taken at the moment: its clips are not available",
+            )
         if design.adaptive is None or self.rendering:
             return
         library = self._library(design)

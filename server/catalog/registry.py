@@ -1,15 +1,16 @@
 """The designs being served: loaded from the experiments folder and recorded as versions.
 
-Each distinct design text becomes a new `ExperimentVersion`; new participants get the newest one
-and a participant stays on the version they started, whose design is kept in the database. Each
-experiment serves the clips its versions name, under content-addressed names (`clips.py`).
+Each distinct design text, with the bytes of its clips, becomes a new `ExperimentVersion`; new
+participants get the newest one and a participant stays on the version they started, whose
+design and clips (pinned by content, `pins.py`) are kept in the database. Each experiment serves
+the clips its versions name, under content-addressed names (`clips.py`).
 
 `reload()` reads the folder again while serving (the watcher, `server/http/design_watch.py`,
 calls it on every change, and so does the dashboard's *Reload designs*): an edited design
-becomes a new version for new participants, a design whose clips were missing is served once
-they are built (a rebuilt clip is picked up by `ClipLibrary` itself). A design broken by an
-edit, or whose file is removed, keeps being served as it was, and the problem is shown on the
-dashboard: a typo saved in an editor must not stop a running study.
+becomes a new version for new participants, and so do clips rebuilt with other bytes; a design
+whose clips were missing is served once they are built. A design broken by an edit, or whose
+file is removed, keeps being served as it was, and the problem is shown on the dashboard: a typo
+saved in an editor must not stop a running study. So is a version whose pinned clips are gone.
 """
 
 from __future__ import annotations
@@ -20,12 +21,13 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from perceptlab.server.catalog.clips import ClipLibrary, design_files
+from perceptlab.server.catalog.pins import Pins, VersionedClips, identity, pin
 from perceptlab.server.design.loading import DesignError, LoadedDesign, load_design
 from perceptlab.server.design.schema import Design
-from perceptlab.server.store.models import Experiment, ExperimentVersion
+from perceptlab.server.store.models import Experiment, ExperimentVersion, Participant
 from pydantic import ValidationError
 from sqlalchemy import func, select
-from sqlalchemy.exc import IntegrityError
+from sqlalchemy.exc import IntegrityError, SQLAlchemyError
 from sqlalchemy.orm import Session, sessionmaker
 
 log = logging.getLogger("perceptlab")
@@ -36,7 +38,8 @@ class Served:
     loaded: LoadedDesign
     version_id: int
     version_number: int  # the page config names it (PageConfig.version, /api/e/{slug}/config)
-    clips: ClipLibrary  # the clips of every stored version of this experiment
+    clips: VersionedClips  # the clips of every stored version of this experiment
+    identity: str = ""  # the version's design text and clip digests (`pins.identity`)
 
     @property
     def design(self) -> Design:
@@ -48,6 +51,8 @@ class Registry:
         self._sessions = sessions
         self._served: dict[str, Served] = {}
         self._designs: dict[int, Design] = {}
+        # One hash-caching library per experiment and folder: a reload rehashes no clip.
+        self._folders: dict[tuple[str, Path], ClipLibrary] = {}
         self._reloading = threading.Lock()
         self.folder: Path | None = None
         self.problems: list[str] = []
@@ -70,36 +75,53 @@ class Registry:
                     problems.append(_summary(path, error))
                     continue
                 current = self._served.get(loaded.design.slug)
-                if current is None or current.loaded.sha256 != loaded.sha256:
+                if current is None or current.identity != self._identity(loaded):
                     served = self.add(loaded)
                     changed.append(served.design.slug)
                     log.info("serving %s version %d", served.design.slug, served.version_number)
-            if problems != self.problems:
+            gone = self._gone_clips()
+            if problems + gone != self.problems:
                 for problem in problems:
                     log.error("design not served: %s", problem)
-            self.problems = problems
+                for line in gone:
+                    log.error("%s", line)
+            self.problems = problems + gone
             return changed
 
     def watched(self) -> list[Path]:
-        """The folders whose changes can change what is served: the designs' and their clips'."""
+        """The folders whose changes can change what is served that exist now."""
+        return [folder for folder in self.wanted() if folder.is_dir()]
+
+    def wanted(self) -> list[Path]:
+        """The folders whose changes can change what is served: the designs', their clips' and
+        every folder a version's pinned clips are in, whether they exist yet or not."""
         folders = {self.folder} if self.folder else set()
-        folders |= {served.loaded.clip_dir for served in self._served.values()}
+        for served in self._served.values():
+            folders |= {served.loaded.clip_dir, *served.clips.folders()}
         if self.folder is not None:
             for path in self.folder.glob("*.yaml"):
                 try:  # a design not served yet (its clips missing) names its clip folder too
                     folders.add(load_design(path, check_files=False).clip_dir)
                 except DesignError:
                     continue
-        return sorted(folder for folder in folders if folder.is_dir())
+        return sorted(folders)
 
     def add(self, loaded: LoadedDesign) -> Served:
-        version_id, number = self._record(loaded)
-        clips = ClipLibrary(loaded.clip_dir)
+        slug = loaded.design.slug
+        digests = pin(self._folder(slug, loaded.clip_dir), design_files(loaded.design))
+        version_id, number = self._record(loaded, digests)
+        clips = VersionedClips(
+            self._folder(slug, loaded.clip_dir),
+            lambda folder: self._folder(slug, folder),
+            lambda: self._stored_pins(slug),
+        )
         with self._sessions() as session:
-            stored = stored_designs(session, loaded.design.slug)
+            stored = stored_designs(session, slug)
         for design in [loaded.design, *stored]:
             clips.add(design_files(design))
-        served = Served(loaded, version_id, number, clips)
+        for pins in self._stored_pins(slug):
+            clips.pin(pins)
+        served = Served(loaded, version_id, number, clips, identity(loaded.sha256, digests))
         self._served[loaded.design.slug] = served
         self._designs[version_id] = loaded.design
         return served
@@ -107,7 +129,7 @@ class Registry:
     def get(self, slug: str) -> Served | None:
         return self._served.get(slug)
 
-    def clips(self, slug: str) -> ClipLibrary | None:
+    def clips(self, slug: str) -> VersionedClips | None:
         """The clips an experiment serves (None if it is not served)."""
         served = self._served.get(slug)
         return served.clips if served else None
@@ -122,14 +144,64 @@ class Registry:
             self._designs[version_id] = Design.model_validate(version.design)
         return self._designs[version_id]
 
-    def _record(self, loaded: LoadedDesign) -> tuple[int, int]:
+    def _record(self, loaded: LoadedDesign, digests: dict[str, str]) -> tuple[int, int]:
         for _attempt in range(3):  # another worker may record the same version at the same time
             try:
                 with self._sessions() as session, session.begin():
-                    return _find_or_create_version(session, loaded)
+                    return _find_or_create_version(session, loaded, digests)
             except IntegrityError:
                 continue
         raise RuntimeError(f"could not record a version of {loaded.design.slug}")
+
+    def _folder(self, slug: str, folder: Path) -> ClipLibrary:
+        key = (slug, folder.resolve())
+        if key not in self._folders:
+            self._folders[key] = ClipLibrary(folder)
+        return self._folders[key]
+
+    def _identity(self, loaded: LoadedDesign) -> str:
+        folder = self._folder(loaded.design.slug, loaded.clip_dir)
+        return identity(loaded.sha256, pin(folder, design_files(loaded.design)))
+
+    def _stored_pins(self, slug: str) -> list[Pins]:
+        """Every stored version's pins (none while the database is away: asked again later)."""
+        try:
+            with self._sessions() as session:
+                versions = session.scalars(
+                    select(ExperimentVersion)
+                    .join(Experiment, ExperimentVersion.experiment_id == Experiment.id)
+                    .where(Experiment.slug == slug)
+                ).all()
+                return [pins for version in versions if (pins := Pins.of(version))]
+        except SQLAlchemyError as error:
+            log.warning("the clips of %s's versions not read: %s", slug, error)
+            return []
+
+    def _gone_clips(self) -> list[str]:
+        """A line for each version whose pinned clips are gone: the served one (it takes no
+        newcomers) and any other that has participants (it can serve them no more)."""
+        lines = []
+        with self._sessions() as session:
+            taken = set(session.scalars(select(Participant.version_id).distinct()))
+        for slug in sorted(self._served):
+            served = self._served[slug]
+            for pins in served.clips.pinned():
+                gone = served.clips.gone(pins.version_id)
+                if not gone or (
+                    pins.version_id != served.version_id and pins.version_id not in taken
+                ):
+                    continue
+                what = (
+                    "it takes no newcomers"
+                    if pins.version_id == served.version_id
+                    else "its sessions are no longer served them"
+                )
+                lines.append(
+                    f"{slug} version {pins.number}: {len(gone)} of its clips are no longer in "
+                    f"{pins.folder} or any other clip folder of its versions (first: {gone[0]}), "
+                    f"so {what}; put the files back, or build the clips again and reload"
+                )
+        return lines
 
 
 def stored_designs(session: Session, slug: str) -> list[Design]:
@@ -157,19 +229,27 @@ def _summary(path: Path, error: DesignError) -> str:
     return text
 
 
-def _find_or_create_version(session: Session, loaded: LoadedDesign) -> tuple[int, int]:
+def _find_or_create_version(
+    session: Session, loaded: LoadedDesign, digests: dict[str, str]
+) -> tuple[int, int]:
     slug = loaded.design.slug
     experiment = session.scalar(select(Experiment).where(Experiment.slug == slug))
     if experiment is None:
         experiment = Experiment(slug=slug)
         session.add(experiment)
         session.flush()
-    version = session.scalar(
-        select(ExperimentVersion).where(
-            ExperimentVersion.experiment_id == experiment.id,
-            ExperimentVersion.sha256 == loaded.sha256,
-        )
+    sha = identity(loaded.sha256, digests)
+    of_experiment = select(ExperimentVersion).where(
+        ExperimentVersion.experiment_id == experiment.id
     )
+    version = session.scalar(of_experiment.where(ExperimentVersion.sha256 == sha))
+    legacy = of_experiment.where(
+        ExperimentVersion.sha256 == loaded.sha256, ExperimentVersion.clip_pins.is_(None)
+    )
+    if version is None and (version := session.scalar(legacy)) is not None:
+        # Recorded before clips were pinned (by its text alone): pinned now, as it is served.
+        version.sha256, version.clip_pins = sha, digests
+        version.clip_dir = str(loaded.clip_dir)
     if version is None:
         latest = session.scalar(
             select(func.max(ExperimentVersion.number)).where(
@@ -179,10 +259,12 @@ def _find_or_create_version(session: Session, loaded: LoadedDesign) -> tuple[int
         version = ExperimentVersion(
             experiment_id=experiment.id,
             number=(latest or 0) + 1,
-            sha256=loaded.sha256,
+            sha256=sha,
             title=loaded.design.title,
             text=loaded.text,
             design=loaded.design.model_dump(mode="json"),
+            clip_dir=str(loaded.clip_dir),
+            clip_pins=digests,
         )
         session.add(version)
         session.flush()

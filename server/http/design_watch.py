@@ -3,8 +3,12 @@
 Each worker watches for itself (with `watchfiles`: inotify on Linux; set
 ``WATCHFILES_FORCE_POLLING=1`` where the folder is on a network file system) and calls
 `Registry.reload` after each burst of changes, so an edited design or newly built clips are
-served within about a second, with no restart. Versions are recorded in the database as at
-start-up, so several workers or instances that see the same change agree on its number.
+served within about a second, with no restart. A folder that does not exist yet (the clip folder
+of a design whose clips are not built) cannot be watched: whether it has appeared is checked
+every `TICK_S`, and once it has it is watched, and the folders are read once more a tick after
+each watch begins (what changed before it began was seen by no one). Versions are recorded in
+the database as at start-up, so several workers or instances that see the same change agree on
+its number.
 Off with ``PERCEPTLAB_WATCH_DESIGNS=false``; the dashboard's *Reload designs* still works.
 """
 
@@ -24,6 +28,7 @@ from watchfiles import Change, DefaultFilter, awatch
 
 log = logging.getLogger("perceptlab")
 DEBOUNCE_MS = 300  # a clip build writes many files: one reload for the burst
+TICK_S = 1.0  # how often folders that do not exist yet are looked for (a stat each)
 
 
 class DesignChanges(DefaultFilter):
@@ -40,20 +45,32 @@ class DesignChanges(DefaultFilter):
 
 async def watch(registry: Registry, stop: asyncio.Event) -> None:
     """Reload after changes until `stop` is set; watch anew when the set of folders changes
-    (a design naming a new clip folder)."""
+    (a design naming a new clip folder, a folder that did not exist appearing)."""
     while not stop.is_set():
-        folders = await anyio.to_thread.run_sync(registry.watched)
+        wanted = await anyio.to_thread.run_sync(registry.wanted)
+        folders = [folder for folder in wanted if folder.is_dir()]
+        awaited = [folder for folder in wanted if not folder.is_dir()]
         if not folders:
             return
         changes = awatch(
-            *folders, watch_filter=DesignChanges(), stop_event=stop, debounce=DEBOUNCE_MS
+            *folders,
+            watch_filter=DesignChanges(),
+            stop_event=stop,
+            debounce=DEBOUNCE_MS,
+            rust_timeout=int(TICK_S * 1000),
+            yield_on_timeout=True,  # an empty batch: a tick
         )
-        async for _changes in changes:
+        unseen = True  # what changed between the last reload and this watch's start
+        async for batch in changes:
+            if not batch and not unseen and not any(folder.is_dir() for folder in awaited):
+                continue
+            unseen = False
             try:
                 await anyio.to_thread.run_sync(registry.reload)
             except Exception:  # the database away for a moment: the next change tries again
                 log.exception("reloading the designs failed")
-            if await anyio.to_thread.run_sync(registry.watched) != folders:
+            now = await anyio.to_thread.run_sync(registry.wanted)
+            if now != wanted or [folder for folder in now if folder.is_dir()] != folders:
                 break
 
 

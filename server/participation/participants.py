@@ -5,7 +5,8 @@ from __future__ import annotations
 import secrets
 from dataclasses import dataclass, replace
 
-from perceptlab.server.catalog.clips import MISSING, ClipLibrary
+from perceptlab.server.catalog.clips import MISSING
+from perceptlab.server.catalog.pins import VersionedClips
 from perceptlab.server.catalog.registry import Served
 from perceptlab.server.config import Settings
 from perceptlab.server.design.schedule import PlannedTrial, clip_files, schedule
@@ -289,7 +290,7 @@ def public_state(
     session: Session,
     participant: Participant,
     design: Design,
-    clips: ClipLibrary | None,
+    clips: VersionedClips | None,
     clip_base: str | None = None,
     resume_secret: str | None = None,
 ) -> ParticipantPublic:
@@ -309,7 +310,8 @@ def public_state(
     ).all()
     shown = {trial.index: clip_files(trial, files) for trial in trials}
     used = {file for played in shown.values() for file in played}
-    names = {file: clips.name(file) if clips else MISSING for file in used}
+    # Named by the participant's own version's pins: the bytes they started with (`pins.py`).
+    names = {file: clips.name(file, participant.version) if clips else MISSING for file in used}
     answered = answered_indices(session, participant)
     done = set(answered)
     return ParticipantPublic(

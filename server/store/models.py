@@ -76,6 +76,10 @@ class ExperimentVersion(Base):
     title: Mapped[str] = mapped_column(String(200))
     text: Mapped[str] = mapped_column(Text)
     design: Mapped[dict[str, Any]]
+    # The clips the version serves, pinned by content when it was recorded (`catalog/pins.py`):
+    # design file → published digest, and the folder they were in. None: recorded before pins.
+    clip_dir: Mapped[str | None] = mapped_column(Text)
+    clip_pins: Mapped[dict[str, Any] | None]
     created_at: Mapped[datetime] = mapped_column(default=utcnow)
     experiment: Mapped[Experiment] = relationship(back_populates="versions")
 

@@ -11,7 +11,7 @@ from typing import Annotated
 
 from fastapi import APIRouter, Header, Request
 from perceptlab.server.catalog.adaptive_clips import AdaptiveClips
-from perceptlab.server.catalog.clips import ClipLibrary
+from perceptlab.server.catalog.pins import VersionedClips
 from perceptlab.server.catalog.registry import Registry, Served
 from perceptlab.server.config import Settings
 from perceptlab.server.design.schema import Design
@@ -128,7 +128,7 @@ def _state(
     session: Session,
     participant: Participant,
     design: Design,
-    clips_of: Callable[[str], ClipLibrary | None],
+    clips_of: Callable[[str], VersionedClips | None],
     base: str | None,
 ) -> tuple[ParticipantPublic, Design, Pending | None]:
     reply = public_state(session, participant, design, clips_of(design.slug), base)

@@ -69,16 +69,22 @@ def test_a_clip_built_while_serving_becomes_playable_without_restart(sqlite_url,
         clip = client.get(state["trials"][0]["clip_url"])
         assert clip.status_code == 200 and clip.headers["content-type"] == "video/mp4"
         assert clip.content[4:8] == b"ftyp"  # an MP4 file
-        # A clip rebuilt while serving is served under its new (content) name at once, and its
-        # old name no longer: here r-model.mp4 is rebuilt with r-linear's frames.
+        # Clips rebuilt while serving with other bytes are a new version, whose newcomers get
+        # them under their new (content) names; the old bytes are gone, so their name is no
+        # longer served: here r-model.mp4 is rebuilt with r-linear's frames.
         clips = folder / "clips" / "reload-test"
         names = {t["clip_url"] for t in state["trials"]}
         assert len(names) == 3
         (clips / "r-model.mp4").write_bytes((clips / "r-linear.mp4").read_bytes())
+        until(lambda: client.get("/api/e/reload-test/config").json()["version"] == 2)
         now = {t["clip_url"] for t in start(client)["trials"]}
         assert len(now) == 2 and now < names
         (gone,) = names - now
         assert client.get(gone).status_code == 404
+        kept = client.get(f"/api/participants/{state['token']}").json()["trials"]
+        assert {t["clip_url"].endswith("/missing") for t in kept} == {True, False}
+        (said,) = client.app.state.registry.problems  # version 1 has a participant
+        assert said.startswith("reload-test version 1: 1 of its clips are no longer in")
 
 
 @pytest.mark.slow
@@ -125,3 +131,23 @@ def test_the_reload_action_without_the_watcher(sqlite_url, tmp_path):
         assert client.get("/api/e/reload-test/config").json()["version"] == 2
         again = client.post("/admin/reload", headers=BEARER).json()
         assert again["changed"] == []  # the same text is the same version
+
+
+@pytest.mark.slow
+def test_clips_built_into_a_folder_created_after_the_server_started_are_picked_up(
+    sqlite_url, tmp_path
+):
+    """The clip folder outside the designs folder (as `../stimuli/clips/SLUG` is by default),
+    missing when the server starts: it is watched once it appears."""
+    folder = tmp_path / "experiments"
+    folder.mkdir()
+    design = DESIGN.format(title="Late clips").replace("dir: clips/", "dir: ../late/")
+    (folder / "reload-test.yaml").write_text(design)
+    with app_client(sqlite_url, folder, admin_token=TOKEN) as client:
+        assert client.get("/api/e/reload-test/config").status_code == 404
+        assert not (tmp_path / "late").exists()
+        build_design_clips(folder / "reload-test.yaml")  # creates late/reload-test/ and fills it
+        until(lambda: client.get("/api/e/reload-test/config").status_code == 200, seconds=10)
+        assert client.app.state.registry.problems == []
+        clip = client.get(start(client)["trials"][0]["clip_url"])
+        assert clip.status_code == 200 and clip.content[4:8] == b"ftyp"
