@@ -79,7 +79,7 @@ class ExperimentVersion(Base):
     # The clips the version serves, pinned by content when it was recorded (`catalog/pins.py`):
     # design file → published digest, and the folder they were in. None: recorded before pins.
     clip_dir: Mapped[str | None] = mapped_column(Text)
-    clip_pins: Mapped[dict[str, Any] | None]
+    clip_pins: Mapped[dict[str, Any] | None] = mapped_column(JSON(none_as_null=True))
     created_at: Mapped[datetime] = mapped_column(default=utcnow)
     experiment: Mapped[Experiment] = relationship(back_populates="versions")
 

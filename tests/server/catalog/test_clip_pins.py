@@ -148,3 +148,33 @@ def test_a_version_recorded_by_another_process_is_served_its_pinned_clips(
         assert version(behind) == 1  # it has not read the edit
         got = served_bytes(behind, newcomer)
         assert set(got.values()) == folder_bytes(tmp_path / "clips-b")
+
+
+def test_a_version_recorded_before_pins_is_pinned_not_renumbered(
+    database_url, tmp_path, experiments_dir
+):
+    """A database upgraded from before pins: its version (the design text's hash, no pins) is
+    the one served, pinned the first time it is loaded, not a new version 2."""
+    from perceptlab.server.store.db import make_engine
+    from perceptlab.server.store.models import ExperimentVersion
+    from sqlalchemy import update
+    from sqlalchemy.orm import Session
+
+    designs = site(tmp_path, experiments_dir)
+    settings = Settings(database_url=database_url, experiments_dir=designs, watch_designs=False)
+    with TestClient(create_app(settings)) as client:
+        loaded = client.app.state.registry.get("pinned").loaded
+        old = start(client)
+    engine = make_engine(database_url)
+    with Session(engine) as session, session.begin():  # as 0011 left it
+        session.execute(
+            update(ExperimentVersion).values(sha256=loaded.sha256, clip_pins=None, clip_dir=None)
+        )
+    with TestClient(create_app(settings)) as client:
+        assert version(client) == 1
+        assert set(served_bytes(client, old).values()) == folder_bytes(tmp_path / "clips-a")
+    with Session(engine) as session:
+        (stored,) = session.query(ExperimentVersion).all()
+        assert stored.number == 1 and stored.clip_dir == str(tmp_path / "clips-a")
+        assert sorted(stored.clip_pins) == sorted(FILES) and stored.sha256 != loaded.sha256
+    engine.dispose()
