@@ -171,13 +171,13 @@ class ClipLibrary:
         return clip
 
 
-def publish(library: ClipLibrary, target: Path) -> int:
-    """Copy every clip of `library` into `target` under its published name, as a CDN or a
-    bucket serves them at ``PERCEPTLAB_CLIP_BASE_URL/{slug}/NAME``; return how many were
-    copied (a file already there with the same size is left as it is: the name is the content)."""
+def publish(clips: Iterable[Clip], target: Path) -> int:
+    """Copy `clips` into `target` under their published names, as a CDN or a bucket serves
+    them at ``PERCEPTLAB_CLIP_BASE_URL/{slug}/NAME``; return how many were copied (a file
+    already there with the same size is left as it is: the name is the content)."""
     target.mkdir(parents=True, exist_ok=True)
     copied = 0
-    for clip in library.clips():
+    for clip in clips:
         out = target / clip.name
         if out.is_file() and out.stat().st_size == clip.size:
             continue

@@ -27,7 +27,9 @@ from pathlib import Path
 
 from perceptlab.server.catalog.clips import CATCH_UP_S, MISSING, Clip, ClipLibrary
 from perceptlab.server.design.adaptive import FOLDER
-from perceptlab.server.store.models import ExperimentVersion
+from perceptlab.server.store.models import Experiment, ExperimentVersion
+from sqlalchemy import select
+from sqlalchemy.orm import Session
 
 
 @dataclass(frozen=True)
@@ -46,6 +48,16 @@ class Pins:
             return None
         digests = {str(file): str(digest) for file, digest in version.clip_pins.items()}
         return cls(version.id, version.number, Path(version.clip_dir), digests)
+
+
+def stored_pins(session: Session, slug: str) -> list[Pins]:
+    """The pins of every stored version of `slug` that has them."""
+    versions = session.scalars(
+        select(ExperimentVersion)
+        .join(Experiment, ExperimentVersion.experiment_id == Experiment.id)
+        .where(Experiment.slug == slug)
+    )
+    return [pins for version in versions if (pins := Pins.of(version)) is not None]
 
 
 def pin(folder: ClipLibrary, files: Iterable[str]) -> dict[str, str]:
@@ -123,14 +135,14 @@ class VersionedClips:
         if pins is None or file not in pins.digests:
             return self.current.name(file)
         name = _name(file, pins.digests[file])
-        return name if self._locate(name) is not None else MISSING
+        return name if self.locate(name) is not None else MISSING
 
     def find(self, name: str) -> Clip | None:
         """The clip published as `name`: pinned by a version and still somewhere with its bytes,
         or a file of the current folder that a design names."""
         if name not in self._files and self._refresh is not None:
             self._catch_up()
-        return self._locate(name) or self.current.find(name)
+        return self.locate(name) or self.current.find(name)
 
     def seconds(self, file: str) -> float | None:
         return self.current.seconds(file)
@@ -146,7 +158,7 @@ class VersionedClips:
         return sorted(
             file
             for file, digest in pins.digests.items()
-            if self._locate(_name(file, digest)) is None
+            if self.locate(_name(file, digest)) is None
         )
 
     def _pins_of(self, version: ExperimentVersion | None) -> Pins | None:
@@ -159,7 +171,7 @@ class VersionedClips:
                 self.pin(known)
         return known
 
-    def _locate(self, name: str) -> Clip | None:
+    def locate(self, name: str) -> Clip | None:
         """Any folder's file, of those pinned under `name`, that still has these bytes."""
         for folder in list(self._folders):
             library = self._folder_of(folder)
@@ -179,3 +191,23 @@ class VersionedClips:
         for pins in self._refresh():
             if pins.version_id not in self._pins:
                 self.pin(pins)
+
+
+def pinned_clips(session: Session, slug: str, current: ClipLibrary) -> tuple[list[Clip], list[str]]:
+    """Every clip a stored version of `slug` pins, found by content in any folder a version
+    named (`current` first), as `perceptlab clips publish` copies them; and the files of
+    those versions found nowhere with their pinned bytes."""
+    folders: dict[Path, ClipLibrary] = {current.root: current}
+    clips = VersionedClips(current, lambda folder: folders.setdefault(folder, ClipLibrary(folder)))
+    for pins in stored_pins(session, slug):
+        clips.pin(pins)
+    found: dict[str, Clip] = {}
+    gone: set[str] = set()
+    for pins in clips.pinned():
+        for file, digest in pins.digests.items():
+            clip = clips.locate(_name(file, digest))
+            if clip is None:
+                gone.add(file)
+            else:
+                found.setdefault(clip.name, clip)
+    return list(found.values()), sorted(gone)

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from perceptlab.server.catalog.clips import ClipLibrary, design_files
-from perceptlab.server.catalog.pins import Pins, VersionedClips, identity, pin
+from perceptlab.server.catalog.pins import Pins, VersionedClips, identity, pin, stored_pins
 from perceptlab.server.design.loading import DesignError, LoadedDesign, load_design
 from perceptlab.server.design.schema import Design
 from perceptlab.server.store.models import Experiment, ExperimentVersion, Participant
@@ -167,12 +167,7 @@ class Registry:
         """Every stored version's pins (none while the database is away: asked again later)."""
         try:
             with self._sessions() as session:
-                versions = session.scalars(
-                    select(ExperimentVersion)
-                    .join(Experiment, ExperimentVersion.experiment_id == Experiment.id)
-                    .where(Experiment.slug == slug)
-                ).all()
-                return [pins for version in versions if (pins := Pins.of(version))]
+                return stored_pins(session, slug)
         except SQLAlchemyError as error:
             log.warning("the clips of %s's versions not read: %s", slug, error)
             return []

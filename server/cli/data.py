@@ -125,31 +125,39 @@ def _participants(args: argparse.Namespace) -> int:
 
 
 def _clips_publish(args: argparse.Namespace) -> int:
-    """Every clip of every version (the designs folder's and the database's), renamed."""
-    from perceptlab.server.catalog.clips import ClipLibrary, design_files, publish
+    """Every clip of every version (the designs folder's and the database's, each version's
+    pinned clips from whichever folder still has them), renamed."""
+    from perceptlab.server.catalog.clips import Clip, ClipLibrary, design_files, publish
+    from perceptlab.server.catalog.pins import pinned_clips
     from perceptlab.server.catalog.registry import stored_designs
 
     if args.dir is None and not args.print_map:
         raise ValueError("give the folder to write the clips to (DIR), or --print-map")
     loaded = design_of_slug(args.slug, args.experiments)
     designs = [loaded.design]
+    library = ClipLibrary(loaded.clip_dir)
+    pinned: list[Clip] = []
     try:
         with database_session() as session:
             designs += stored_designs(session, args.slug)
+            pinned, gone = pinned_clips(session, args.slug, library)
+        if gone:  # the sessions of their versions cannot be served them, from here or a CDN
+            print(f"perceptlab: pinned clips found nowhere: {', '.join(gone)}", file=sys.stderr)
     except Exception as error:  # no database yet: the current design's clips are all there is
         print(f"perceptlab: older versions not read from the database: {error}", file=sys.stderr)
-    library = ClipLibrary(loaded.clip_dir)
-    missing = sorted({file for design in designs for file in library.add(design_files(design))})
+    missing = {file for design in designs for file in library.add(design_files(design))}
+    missing -= {clip.file for clip in pinned}  # found, with their version's bytes, elsewhere
     if missing:
-        raise ValueError(f"clip files not found in {loaded.clip_dir}: {', '.join(missing)}")
+        raise ValueError(f"clip files not found in {loaded.clip_dir}: {', '.join(sorted(missing))}")
+    clips = list({(c.file, c.name): c for c in [*library.clips(), *pinned]}.values())
     if args.print_map:
-        for clip in library.clips():
+        for clip in clips:
             print(f"{clip.file}\t{clip.name}")
     if args.dir is not None:
         target = args.dir / args.slug
-        copied = publish(library, target)
+        copied = publish(clips, target)
         print(
-            f"{target}: {len(library.clips())} clips ({copied} copied); upload {args.dir} so that "
+            f"{target}: {len(clips)} clips ({copied} copied); upload {args.dir} so that "
             f"PERCEPTLAB_CLIP_BASE_URL/{args.slug}/NAME serves them",
             file=sys.stderr,
         )

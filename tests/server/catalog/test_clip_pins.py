@@ -178,3 +178,33 @@ def test_a_version_recorded_before_pins_is_pinned_not_renumbered(
         assert stored.number == 1 and stored.clip_dir == str(tmp_path / "clips-a")
         assert sorted(stored.clip_pins) == sorted(FILES) and stored.sha256 != loaded.sha256
     engine.dispose()
+
+
+@pytest.mark.slow
+def test_publish_copies_every_versions_pinned_clips_from_the_folder_that_has_them(
+    database_url, tmp_path, experiments_dir, monkeypatch, capsys
+):
+    """`perceptlab clips publish` after a move of `clips.dir`: a CDN must serve version 1's
+    sessions the old folder's bytes under their names and newcomers the new folder's."""
+    from perceptlab.server.cli import main
+    from perceptlab.server.config import get_settings
+
+    designs = site(tmp_path, experiments_dir)
+    settings = Settings(database_url=database_url, experiments_dir=designs, watch_designs=False)
+    with TestClient(create_app(settings)) as client:
+        first = start(client)
+    (designs / "pinned.yaml").write_text(DESIGN.format(folder="../clips-b"))
+    with TestClient(create_app(settings)) as client:
+        second = start(client)
+    assert (first["version"], second["version"]) == (1, 2)
+    monkeypatch.setenv("DATABASE_URL", database_url)
+    get_settings.cache_clear()
+    out = tmp_path / "cdn"
+    assert main(["clips", "publish", "pinned", str(out), "--experiments", str(designs)]) == 0
+    assert "6 clips (6 copied)" in capsys.readouterr().err
+    for state in (first, second):
+        for trial in state["trials"]:
+            name = trial["clip_url"].rsplit("/", 1)[1]
+            assert (out / "pinned" / name).is_file()
+    published = {path.read_bytes() for path in (out / "pinned").iterdir()}
+    assert published == folder_bytes(tmp_path / "clips-a") | folder_bytes(tmp_path / "clips-b")
