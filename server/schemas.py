@@ -12,8 +12,10 @@ from pydantic import (
     Field,
     StrictFloat,
     StrictInt,
+    ValidationInfo,
     field_validator,
 )
+from pydantic_core import PydanticCustomError
 
 MAX_RT_MS = 3_600_000  # an hour: anything longer is a broken clock, not a rating
 # A browser's clock may be off, but not by years: beyond this a timestamp is refused (a date
@@ -39,6 +41,47 @@ def _plausible(moment: datetime | None) -> datetime | None:
 ClientTime = Annotated[datetime | None, AfterValidator(_plausible)]
 
 
+def unstorable(value: Any, where: str) -> str | None:
+    """Why a text in `value` (a text, or a dict or list holding texts, keys included) cannot be
+    stored, or None. PostgreSQL's text refuses the NUL character (SQLite would keep it, and a
+    CSV reader stops at it); an unpaired surrogate (possible in JSON's \\u escapes) is no
+    Unicode text, and neither database's driver can encode it. Either would otherwise fail in
+    the database, after the request was taken, as a retryable 503 that never succeeds."""
+    if isinstance(value, str):
+        if "\x00" in value:
+            return f"{where} contains the NUL character (\\u0000), which cannot be stored"
+        if not value.isascii():
+            try:
+                value.encode("utf-8")
+            except UnicodeEncodeError:
+                return f"{where} contains an unpaired surrogate: it is not valid Unicode text"
+        return None
+    if isinstance(value, dict):
+        for key, item in value.items():
+            named = f"{where}.{key}" if unstorable(key, "") is None else f"a key of {where}"
+            problem = unstorable(key, named) or unstorable(item, named)
+            if problem:
+                return problem
+    elif isinstance(value, list):
+        for item in value:
+            problem = unstorable(item, where)
+            if problem:
+                return problem
+    return None
+
+
+def _storable(value: Any, info: ValidationInfo) -> Any:
+    problem = unstorable(value, info.field_name or "the text")
+    if problem:
+        raise PydanticCustomError("invalid", problem)
+    return value
+
+
+# Free text from a participant or the experimenter: every one is checked before anything is
+# stored, so text a database refuses gets a 422 naming the field, on both databases alike.
+Storable = AfterValidator(_storable)
+
+
 class Input(BaseModel):
     model_config = ConfigDict(extra="forbid")
 
@@ -48,7 +91,7 @@ class ParticipantCreate(Input):
     `client_id` is the browser's own id; see `identity.py`."""
 
     client_id: str = Field(min_length=1, max_length=128, pattern=r"^[A-Za-z0-9_.:-]+$")
-    panel: dict[str, str] = Field(default_factory=dict, max_length=10)
+    panel: Annotated[dict[str, str], Storable] = Field(default_factory=dict, max_length=10)
     # A random secret the browser keeps (at least 128 bits): it alone resumes this session
     # through a later start. Without one the server makes it and returns it once.
     resume_secret: str | None = Field(
@@ -90,7 +133,7 @@ class CalibrationCreate(Input):
     screen_width: int = Field(ge=1, le=100_000)
     screen_height: int = Field(ge=1, le=100_000)
     device_pixel_ratio: float = Field(gt=0, le=20, allow_inf_nan=False)
-    browser: str = Field("", max_length=512)
+    browser: Annotated[str, Storable] = Field("", max_length=512)
 
 
 class ParticipantPublic(BaseModel):
@@ -131,13 +174,14 @@ class ResponseCreate(Input):
     )
     # With `scales:` in the design: every scale's rating by the scale's name (`value` is then
     # the first scale's). The export puts each in its own column, named as the scale.
-    scales: (
+    scales: Annotated[
         dict[
             Annotated[str, Field(max_length=64)],
             Annotated[StrictInt | StrictFloat, Field(allow_inf_nan=False)],
         ]
-        | None
-    ) = Field(None, max_length=5, description="the rating on the design's scale of this name")
+        | None,
+        Storable,
+    ] = Field(None, max_length=5, description="the rating on the design's scale of this name")
     rt_ms: float = Field(
         ge=0,
         le=MAX_RT_MS,
@@ -181,7 +225,7 @@ class ResponsePublic(BaseModel):
 class EventCreate(Input):
     kind: str = Field(min_length=1, max_length=64, pattern=r"^[a-z][a-z0-9_-]*$")
     trial_index: int | None = Field(None, ge=0, le=100_000)
-    detail: dict[str, Any] = Field(default_factory=dict)
+    detail: Annotated[dict[str, Any], Storable] = Field(default_factory=dict)
     client_time: ClientTime = None
 
     @field_validator("detail")

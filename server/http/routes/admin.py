@@ -37,6 +37,7 @@ from perceptlab.server.review.dashboard import summaries, summary
 from perceptlab.server.review.decisions import decide
 from perceptlab.server.review.exclusions import screened_data
 from perceptlab.server.review.roster import roster
+from perceptlab.server.schemas import unstorable
 
 COOKIE = "perceptlab_admin"
 SESSION_HOURS = 12
@@ -219,8 +220,14 @@ async def _action_fields(request: Request) -> dict[str, str]:
             body = await request.json()
         except ValueError:
             raise Refusal("invalid", "body", "the body is not valid JSON") from None
-        return {k: str(v) for k, v in body.items()} if isinstance(body, dict) else {}
-    return await form_fields(request)
+        fields = {k: str(v) for k, v in body.items()} if isinstance(body, dict) else {}
+    else:
+        fields = await form_fields(request)
+    for name, value in fields.items():  # e.g. a decision's reason, stored as it is
+        problem = unstorable(value, name)
+        if problem:
+            raise Refusal("invalid", name if unstorable(name, "") is None else "body", problem)
+    return fields
 
 
 def _committed(work):

@@ -14,6 +14,7 @@ from perceptlab.server.participation.answers import answered, save_answers
 from perceptlab.server.participation.limits import limit_starts
 from perceptlab.server.participation.participants import device_refusal
 from perceptlab.server.participation.withdrawal import withdraw
+from perceptlab.server.schemas import Storable
 from perceptlab.server.store.models import RefusedDevice
 from pydantic import BaseModel, ConfigDict, Field
 from sqlalchemy.orm import Session
@@ -30,8 +31,12 @@ class DeviceVisit(BaseModel):
 class AnswersCreate(BaseModel):
     model_config = ConfigDict(extra="forbid")
 
-    answers: dict[
-        str, Annotated[str, Field(max_length=1000)] | Annotated[int, Field(ge=-(10**9))] | None
+    answers: Annotated[
+        dict[
+            str,
+            Annotated[str, Field(max_length=1000)] | Annotated[int, Field(ge=-(10**9))] | None,
+        ],
+        Storable,
     ] = Field(max_length=50)
 
 
