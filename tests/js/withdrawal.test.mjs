@@ -6,7 +6,12 @@ import assert from "node:assert/strict";
 import { afterEach, beforeEach, mock, test } from "node:test";
 import { t } from "../../web/static/messages.js";
 import { runTrialAt } from "../../web/static/timeline.js";
-import { askWithdraw, cancelWithdraw, confirmWithdraw } from "../../web/static/withdrawal.js";
+import {
+  askWithdraw,
+  cancelWithdraw,
+  confirmWithdraw,
+  onWithdrawKey,
+} from "../../web/static/withdrawal.js";
 import { fakeSession, HANG, idle, sent, sessionState } from "./fakes.mjs";
 
 beforeEach(() => mock.timers.enable({ apis: ["setTimeout", "Date"] }));
@@ -74,6 +79,8 @@ test("withdrawn keeping the answers: what waits is sent first", async () => {
   await idle();
   assert.equal(sent(server, "/withdraw").length, 0, "not before the answers are stored");
   assert.equal(document.getElementById("withdraw-confirm").disabled, true);
+  onWithdrawKey(session, { key: "Escape", preventDefault() {} }); // too late to go on
+  assert.equal(document.body.dataset.screen, "withdraw");
   release();
   await confirmed;
   const order = server.requests.map((r) => r.url.split("/").at(-1)).filter((x) => x !== "events");

@@ -14,9 +14,10 @@ export function askWithdraw(session) {
   session.screens.show("withdraw");
 }
 
-// Escape answers the dialog as its safe choice does: go on.
+// Escape answers the dialog as its safe choice does: go on (not once withdrawing is under way).
 export function onWithdrawKey(session, event) {
   if (event.key !== "Escape" || session.screen !== "withdraw") return;
+  if (session.$("withdraw-confirm").disabled) return;
   event.preventDefault();
   cancelWithdraw(session);
 }
