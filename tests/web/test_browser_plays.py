@@ -1,7 +1,8 @@
 """One play per trial on a design without replays (`replays: false`), in Debian's Chromium, checked
 in the export: "Stop and withdraw" opened after the clip played and left by "No, go on" or by
-Escape, and a reload after the clip played, open the trial's rating again at once, without a
-second play; the answer says one play, and its time is counted from that play."""
+Escape, a reload after the clip played, and a tab switch, leave the trial's rating open,
+without a second play (a choice trial's answer too); the answer says one play, and its time is
+counted from that play."""
 
 from __future__ import annotations
 
@@ -151,3 +152,37 @@ def test_switching_tabs_after_the_play_keeps_the_trial_as_it_is(page, live_serve
     wait_screen(page, "done")
     assert [row["plays"] for row in exported(live_server)] == ["1", "1", "1"]
     assert plays_of(page) == 3
+
+
+def test_a_choice_trial_goes_on_and_reloads_at_its_answer_without_playing_the_pair_again(
+    page, live_server
+):
+    count_plays(page)  # counts each clip of a pair: two per play
+    page.goto(f"{live_server.url}/e/choice-page")  # four fixed pairs, no replays
+    wait_screen(page, "consent")
+    page.keyboard.press("Enter")
+    wait_screen(page, "instructions")
+    page.keyboard.press("Enter")
+    page.wait_for_selector("body[data-trial='0'][data-phase='ready']")
+    page.keyboard.press("Space")
+    page.wait_for_selector("body[data-trial='0'][data-phase='answering']")
+    page.click("#withdraw-open")
+    wait_screen(page, "withdraw")
+    page.keyboard.press("Escape")
+    page.wait_for_selector("body[data-trial='0'][data-phase='answering']")
+    page.keyboard.press("Space")
+    page.wait_for_timeout(300)
+    assert plays_of(page) == 2 and page.is_enabled("#choose-1")
+    page.wait_for_selector("body[data-outbox='0']")
+    page.reload()
+    page.wait_for_selector("body[data-trial='0'][data-phase='answering']")
+    page.keyboard.press("Space")
+    page.wait_for_timeout(300)
+    assert plays_of(page) == 0
+    page.keyboard.press("1")
+    page.wait_for_selector("body[data-trial='1'][data-phase='ready']")
+    page.wait_for_selector("body[data-outbox='0']")
+    done = live_server.cli("export", "choice-page", "--format", "csv")
+    assert done.returncode == 0, done.stderr
+    (row,) = csv.DictReader(io.StringIO(done.stdout))
+    assert row["plays"] == "1"
