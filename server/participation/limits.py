@@ -22,11 +22,12 @@ import threading
 import time
 from collections.abc import Callable, Hashable
 from dataclasses import dataclass
+from typing import Any, cast
 
 from perceptlab.server.participation.installation import installation_secret, keyed_hash
 from perceptlab.server.refusal import Refusal
 from perceptlab.server.store.models import StartLimit
-from sqlalchemy import delete, insert, select, update
+from sqlalchemy import CursorResult, delete, insert, select, update
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
 
@@ -61,8 +62,9 @@ def take(
     rate = per_minute / 60.0
     # Write first, read second: the update takes the row's write lock (PostgreSQL) or the
     # database's (SQLite), so concurrent takes of one bucket queue instead of racing.
-    touched = session.execute(
-        update(StartLimit).where(StartLimit.key == key).values(at=StartLimit.at)
+    touched = cast(
+        "CursorResult[Any]",
+        session.execute(update(StartLimit).where(StartLimit.key == key).values(at=StartLimit.at)),
     )
     if touched.rowcount == 0:
         taken = min(want, burst)
