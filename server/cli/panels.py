@@ -143,11 +143,14 @@ def _review(args: argparse.Namespace) -> int:
     from collections import Counter
 
     from perceptlab.server.panels import prolific_plan as plan
+    from perceptlab.server.participation.quality import held_back
     from perceptlab.server.review.exclusions import screened_data
 
     with database_session() as session:
         excluded = screened_data(session, args.slug).excluded
         records = plan.panel_records(session, args.slug)
+        verdicts = held_back(session, args.slug)
+    held = {number: v.reason for number, v in verdicts.items() if not v.approved}
     with _api() as api:
         decisions = plan.decide(
             api.submissions(args.study),
@@ -155,6 +158,7 @@ def _review(args: argparse.Namespace) -> int:
             excluded,
             args.study,
             excluded_action=args.excluded,
+            held=held,
         )
         for decision in decisions:
             number = decision.number

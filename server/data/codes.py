@@ -15,8 +15,7 @@ from perceptlab.server.data.export import iso_utc
 from perceptlab.server.design.schema import Design
 from perceptlab.server.panels.protocols import listed_params, panel_params
 from perceptlab.server.participation.completion import too_fast
-from perceptlab.server.participation.quality import answers_of, held_reasons
-from perceptlab.server.review.decisions import decisions_of
+from perceptlab.server.participation.quality import held_back
 from perceptlab.server.store.models import Experiment, ExperimentVersion, Participant
 from sqlalchemy import select
 from sqlalchemy.orm import Session
@@ -50,28 +49,22 @@ def completion_codes(session: Session, slug: str) -> tuple[list[str], list[dict]
     designs: dict[int, Design] = {}
     extra: list[str] = []
     rows = []
-    found = session.execute(query).all()
-    answers = answers_of(session, [participant.id for participant, _ in found])
-    included = {
-        number
-        for number, decision in decisions_of(session, slug).items()
-        if decision.decision == "include"
-    }
-    for participant, version in found:
+    held = held_back(session, slug)
+    for participant, version in session.execute(query):
         if version.id not in designs:
             designs[version.id] = Design.model_validate(version.design)
         design = designs[version.id]
         id_param = panel_params(design)[0]
         flags = _flags(participant)
-        held = held_reasons(participant, design, answers[participant.id])
-        if held:
-            approved = participant.id in included
-            verdict = "approved by the experimenter" if approved else "code held back"
-            flags.append(f"{verdict}: {', '.join(held)}")
+        verdict = held.get(participant.id)
+        withheld = verdict is not None and not verdict.approved
+        if verdict is not None:
+            said = "approved by the experimenter" if verdict.approved else "code held back"
+            flags.append(f"{said}: {verdict.reason}")
         row = {
             "participant": participant.id,
             "panel_id": participant.panel.get(id_param, "") if id_param else "",
-            "completion_code": "" if held and not approved else participant.completion_code,
+            "completion_code": "" if withheld else participant.completion_code,
             "completed_at": iso_utc(participant.completed_at),
             "session_s": round((participant.completed_at - participant.started_at).total_seconds()),
             "min_session_s": round(participant.min_seconds or 0),

@@ -240,9 +240,12 @@ def decide(
     study_id: str,
     *,
     excluded_action: Literal["reject", "return"] = "reject",
+    held: dict[int, str] | None = None,
 ) -> list[Decision]:
     """Approve completed sessions the exclusion rules keep; reject (or ask to return) the ones
-    they leave out; ask those without a completed session to return; leave the rest alone.
+    they leave out; ask those without a completed session to return; leave the rest alone,
+    and so the sessions `held` back from their code (participant -> why; the design's
+    `quality:`), for the experimenter to include or exclude first.
 
     Only submissions AWAITING REVIEW are decided: active ones are still running, the others are
     already approved, rejected, returned or timed out.
@@ -267,6 +270,9 @@ def decide(
             reason = reasons[number]
             category = rejection_category(reason) if excluded_action == "reject" else None
             decisions.append(Decision(sid, pid, excluded_action, reason, number, category))
+        elif held and number in held:
+            reason = f"its code was held back ({held[number]}): include or exclude it first"
+            decisions.append(Decision(sid, pid, "leave", reason, number))
         else:
             reason = "completed, kept by the exclusion rules"
             decisions.append(Decision(sid, pid, "approve", reason, number))

@@ -19,7 +19,15 @@ from dataclasses import dataclass
 
 from perceptlab.server.design.quality import Quality
 from perceptlab.server.design.schema import Design
-from perceptlab.server.store.models import Decision, Participant, Response, Trial, utcnow
+from perceptlab.server.store.models import (
+    Decision,
+    Experiment,
+    ExperimentVersion,
+    Participant,
+    Response,
+    Trial,
+    utcnow,
+)
 from sqlalchemy import select
 from sqlalchemy.orm import Session
 
@@ -120,6 +128,44 @@ def answers_of(session: Session, participant_ids: Iterable[int]) -> dict[int, li
     for number, stimulus, practice, catch, value, rt_ms in rows:
         found[number].append(Answer(stimulus, practice, catch, value, rt_ms))
     return found
+
+
+@dataclass(frozen=True)
+class Held:
+    """Why a completed session's code is held back, and whether the experimenter released it."""
+
+    reason: str
+    approved: bool
+
+
+def held_back(session: Session, slug: str) -> dict[int, Held]:
+    """Participant -> why, for every completed session of experiment `slug` that breaks its
+    version's `quality:` rules (released ones too, marked `approved`)."""
+    query = (
+        select(Participant, ExperimentVersion.design)
+        .join(ExperimentVersion, Participant.version_id == ExperimentVersion.id)
+        .join(Experiment, ExperimentVersion.experiment_id == Experiment.id)
+        .where(Experiment.slug == slug, Participant.completed_at.is_not(None))
+    )
+    found = [
+        (participant, Design.model_validate(stored))
+        for participant, stored in session.execute(query)
+        if stored.get("quality") is not None
+    ]
+    answers = answers_of(session, [participant.id for participant, _ in found])
+    released = set(
+        session.scalars(
+            select(Decision.participant_id).where(
+                Decision.participant_id.in_(list(answers)), Decision.decision == "include"
+            )
+        )
+    )
+    held = {}
+    for participant, design in found:
+        reasons = held_reasons(participant, design, answers[participant.id])
+        if reasons:
+            held[participant.id] = Held(", ".join(reasons), participant.id in released)
+    return held
 
 
 def approved(session: Session, participant: Participant) -> bool:

@@ -11,8 +11,12 @@ import json
 import uuid
 
 import pytest
+from helpers.prolific_fake import TOKEN as PROLIFIC_TOKEN
+from helpers.prolific_fake import FakeProlific
 from helpers.servers import LiveServer
 from helpers.taking_part import app_client, backdate, finish, participant, started
+from perceptlab.server.cli import main
+from perceptlab.server.config import get_settings
 from perceptlab.server.data.codes import completion_codes
 from perceptlab.server.design.loading import DesignError, load_design
 from perceptlab.server.planning.bots import simulate
@@ -57,6 +61,7 @@ def take_part(client, state: dict, *, values=VARIED, rt_ms: float = 900, catch: 
             "rt_ms": rt_ms,
             "plays": 1,
             "idempotency_key": uuid.uuid4().hex,
+            "rating_enabled_at": "2026-12-14T10:00:00Z",  # played to its end, as the page says
         }
         reply = client.post(f"/api/participants/{state['token']}/responses", json=body)
         assert reply.status_code == 200, reply.text
@@ -180,6 +185,38 @@ def test_honest_bots_get_their_codes(database_url, experiments_dir):
     rows = json.loads(codes.stdout)["rows"]
     assert [row["completion_code"] for row in rows] == [CODE] * 4
     assert all("held" not in row["flags"] for row in rows)
+
+
+def test_the_prolific_review_leaves_a_held_session_to_the_experimenter(
+    client, database_url, monkeypatch, capsys
+):
+    prolific = FakeProlific().start()
+    monkeypatch.setenv("PROLIFIC_API_TOKEN", PROLIFIC_TOKEN)
+    monkeypatch.setenv("PROLIFIC_API_URL", prolific.url)
+    monkeypatch.setenv("DATABASE_URL", database_url)
+    get_settings.cache_clear()
+    try:
+        study = uuid.uuid4().hex[:24]
+        prolific.state.studies[study] = {"id": study, "status": "ACTIVE"}
+        people = {"junk": pid(), "honest": pid()}
+        submissions = {who: prolific.state.add_submission(study, p) for who, p in people.items()}
+        for who, person in people.items():
+            state = started(client, SLUG, prolific=person, STUDY_ID=study)
+            take_part(client, state, rt_ms=0 if who == "junk" else 900)
+            backdate(client, state, minutes=1)
+            assert finish(client, state).status_code == 200
+        assert main(["prolific", "review", SLUG, study, "--apply"]) == 0
+        out = capsys.readouterr().out
+        lines = {line.split()[1]: line for line in out.splitlines()[:-1]}
+        junk, honest = (submissions[who]["id"] for who in ("junk", "honest"))
+        assert lines[honest].startswith("approve ")
+        assert lines[junk].startswith("leave ")
+        assert "its code was held back (4 of 4 answers faster than 150 ms)" in lines[junk]
+        assert submissions["junk"]["status"] == "AWAITING REVIEW"  # neither paid nor rejected
+        assert submissions["honest"]["status"] == "APPROVED"
+    finally:
+        prolific.stop()
+        get_settings.cache_clear()
 
 
 def write(tmp_path, quality: str):
