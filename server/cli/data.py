@@ -167,6 +167,7 @@ def _clips_publish(args: argparse.Namespace) -> int:
 def _delete(args: argparse.Namespace) -> int:
     from perceptlab.server.participation.withdrawal import erase, find_to_erase
     from perceptlab.server.refusal import Refusal
+    from perceptlab.server.store.db import checkpoint
 
     with database_session() as session:
         try:
@@ -176,6 +177,13 @@ def _delete(args: argparse.Namespace) -> int:
             return 1
         counts = erase(session, participant, "request")
         session.commit()
+        emptied = checkpoint(session)
     rows = ", ".join(f"{count} {table}" for table, count in counts.items())
     print(f"erased from {args.slug}: {rows}")
+    if not emptied:  # a long transaction of the server's kept the WAL from being emptied
+        print(
+            "perceptlab: SQLite's -wal file may still hold the erased rows until its next "
+            "checkpoint (run the command again when the server is quieter)",
+            file=sys.stderr,
+        )
     return 0

@@ -136,11 +136,23 @@ async def _http(request: Request, error: HTTPException):
 async def _database_unavailable(request: Request, error: Exception):
     """The database is down or every connection is busy: a short, retryable 503, never a
     30-second wait or a plain-text 500. Nothing was stored (the transaction did not commit)."""
-    log.warning("%s %s: database unavailable: %s", request.method, request.url.path, error)
+    log.warning("%s %s: database unavailable: %s", request.method, request.url.path, _cause(error))
     if wants_page(request):
         return person_error(request, "unavailable", None)
     message = "the study server cannot reach its database right now; your answers are kept"
     return error_response("server", message, "unavailable", retry_after=RETRY_AFTER_S)
+
+
+def _cause(error: Exception) -> str:
+    """The error as SQLAlchemy words it (the driver's error, the statement; the parameters are
+    hidden by the engine, `store/db.py`), but with only the first line of the driver's message:
+    PostgreSQL's DETAIL line repeats a row's values (`Key (token)=(...) already exists`)."""
+    text = str(error)
+    orig = getattr(error, "orig", None)
+    if orig is not None:
+        message = str(orig)
+        text = text.replace(message, message.strip().split("\n", 1)[0], 1)
+    return text
 
 
 def install_error_handlers(app: FastAPI) -> None:

@@ -1,6 +1,7 @@
 """An erasure leaves nothing of the person on disk: after a withdrawal under `withdrawal:
-delete` and `checkpoint`, neither SQLite's database file nor its `-wal` holds the erased
-Prolific id or answer text (the bytes are read, as anyone with the files could)."""
+delete` and `checkpoint`, or `perceptlab delete`, neither SQLite's database file nor its `-wal`
+holds the erased Prolific id or answer text (the bytes are read, as anyone with the files
+could), while the server that took them still runs."""
 
 from __future__ import annotations
 
@@ -74,6 +75,28 @@ def test_a_withdrawal_and_a_checkpoint_leave_no_trace_in_the_files(experiments, 
     assert PID.encode() not in left
     assert WORD.encode() not in left
     assert state["token"].encode() not in left
+
+
+def test_perceptlab_delete_leaves_no_trace_in_the_files(experiments, tmp_path, monkeypatch):
+    from perceptlab.server.cli import main
+    from perceptlab.server.config import get_settings
+
+    database = tmp_path / "delete.db"
+    url = f"sqlite:///{database}"
+    upgrade(url)
+    monkeypatch.setenv("DATABASE_URL", url)
+    get_settings.cache_clear()
+    with app_client(url, experiments) as client:  # the server keeps its connections open
+        started(client, "erase-test", prolific=uuid.uuid4().hex[:24])
+        state = started(client, "erase-test", prolific=PID)
+        answers = {"answers": {"word": WORD}}
+        assert client.post(f"/api/participants/{state['token']}/answers", json=answers).is_success
+        assert PID.encode() in _on_disk(database)
+        assert main(["delete", "erase-test", "--participant", PID]) == 0
+        left = _on_disk(database)
+    get_settings.cache_clear()
+    assert PID.encode() not in left
+    assert WORD.encode() not in left
 
 
 def test_a_checkpoint_on_postgresql_does_nothing(database_url):
