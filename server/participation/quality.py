@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 from perceptlab.server.design.quality import Quality
 from perceptlab.server.design.schema import Design
+from perceptlab.server.review.decisions import decisions_of
 from perceptlab.server.store.models import (
     Decision,
     Experiment,
@@ -30,6 +31,8 @@ from perceptlab.server.store.models import (
 )
 from sqlalchemy import select
 from sqlalchemy.orm import Session
+
+_CHUNK = 500  # participants per query: under every database's limit of bound parameters
 
 # Below this share of the clips' playing time a session was not played through; the margin
 # covers the clock's granularity and frames dropped at the end of a clip.
@@ -107,26 +110,25 @@ def _failed_catch(design: Design, answers: list[Answer]) -> int:
 
 
 def answers_of(session: Session, participant_ids: Iterable[int]) -> dict[int, list[Answer]]:
-    """Participant -> their stored answers, in one query for all of them."""
+    """Participant -> their stored answers, in a query per `_CHUNK` of them."""
     ids = list(participant_ids)
     found: dict[int, list[Answer]] = {number: [] for number in ids}
-    if not ids:
-        return found
-    rows = session.execute(
-        select(
-            Trial.participant_id,
-            Trial.stimulus,
-            Trial.practice,
-            Trial.catch,
-            Response.value,
-            Response.rt_ms,
+    for start in range(0, len(ids), _CHUNK):
+        rows = session.execute(
+            select(
+                Trial.participant_id,
+                Trial.stimulus,
+                Trial.practice,
+                Trial.catch,
+                Response.value,
+                Response.rt_ms,
+            )
+            .join(Response, Response.trial_id == Trial.id)
+            .where(Trial.participant_id.in_(ids[start : start + _CHUNK]))
+            .order_by(Trial.participant_id, Trial.index)
         )
-        .join(Response, Response.trial_id == Trial.id)
-        .where(Trial.participant_id.in_(ids))
-        .order_by(Trial.participant_id, Trial.index)
-    )
-    for number, stimulus, practice, catch, value, rt_ms in rows:
-        found[number].append(Answer(stimulus, practice, catch, value, rt_ms))
+        for number, stimulus, practice, catch, value, rt_ms in rows:
+            found[number].append(Answer(stimulus, practice, catch, value, rt_ms))
     return found
 
 
@@ -141,25 +143,29 @@ class Held:
 def held_back(session: Session, slug: str) -> dict[int, Held]:
     """Participant -> why, for every completed session of experiment `slug` that breaks its
     version's `quality:` rules (released ones too, marked `approved`)."""
-    query = (
-        select(Participant, ExperimentVersion.design)
-        .join(ExperimentVersion, Participant.version_id == ExperimentVersion.id)
-        .join(Experiment, ExperimentVersion.experiment_id == Experiment.id)
-        .where(Experiment.slug == slug, Participant.completed_at.is_not(None))
+    versions = session.execute(
+        select(ExperimentVersion.id, ExperimentVersion.design)
+        .join(Experiment)
+        .where(Experiment.slug == slug)
     )
+    designs = {number: Design.model_validate(stored) for number, stored in versions}
+    ruled = [number for number, design in designs.items() if design.quality is not None]
+    if not ruled:
+        return {}
     found = [
-        (participant, Design.model_validate(stored))
-        for participant, stored in session.execute(query)
-        if stored.get("quality") is not None
-    ]
-    answers = answers_of(session, [participant.id for participant, _ in found])
-    released = set(
-        session.scalars(
-            select(Decision.participant_id).where(
-                Decision.participant_id.in_(list(answers)), Decision.decision == "include"
+        (participant, designs[participant.version_id])
+        for participant in session.scalars(
+            select(Participant).where(
+                Participant.version_id.in_(ruled), Participant.completed_at.is_not(None)
             )
         )
-    )
+    ]
+    answers = answers_of(session, [participant.id for participant, _ in found])
+    released = {
+        number
+        for number, decision in decisions_of(session, slug).items()
+        if decision.decision == "include"
+    }
     held = {}
     for participant, design in found:
         reasons = held_reasons(participant, design, answers[participant.id])
