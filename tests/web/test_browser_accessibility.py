@@ -101,9 +101,7 @@ def test_the_other_screens_have_no_violations(page, live_server, axe):
     axe("panel preview")
 
     page.goto(f"{live_server.url}/e/prolific-test")  # a panel study opened without its id
-    wait_screen(page, "consent")
-    page.keyboard.press("Enter")
-    wait_screen(page, "closed")
+    wait_screen(page, "closed")  # said at once, before the consent
     axe("refused start")
 
     for path, label in [("/e/no-such-study", "unknown study"), ("/nothing", "unknown page")]:
