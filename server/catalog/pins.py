@@ -140,9 +140,11 @@ class VersionedClips:
     def find(self, name: str) -> Clip | None:
         """The clip published as `name`: pinned by a version and still somewhere with its bytes,
         or a file of the current folder that a design names."""
-        if name not in self._files and self._refresh is not None:
+        found = self.locate(name) or self.current.find(name)
+        if found is None and name not in self._files and self._refresh is not None:
             self._catch_up()
-        return self.locate(name) or self.current.find(name)
+            found = self.locate(name)
+        return found
 
     def seconds(self, file: str) -> float | None:
         return self.current.seconds(file)
