@@ -11,6 +11,8 @@ A quota caps completions: new sessions go only to cells with a free place, and a
 cell filled up while it was idle cannot complete (it is told the panel's way to give the place
 back). Assignment and completion take the experiment row's write lock first, which serialises
 them on SQLite and PostgreSQL alike, so simultaneous starts or completions never over-fill a cell.
+A session the design's quality rules held back from its code (`quality.py`) takes no place until
+the experimenter includes it.
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ from typing import Literal
 from perceptlab.server.design.schedule import between_cells
 from perceptlab.server.design.schema import Design
 from perceptlab.server.panels.protocols import full_message
+from perceptlab.server.participation.quality import holds_a_place
 from perceptlab.server.refusal import Refusal
 from perceptlab.server.store.models import (
     Event,
@@ -91,6 +94,7 @@ def places(session: Session, design: Design, experiment_id: int) -> Counter[tupl
             ExperimentVersion.experiment_id == experiment_id,
             Participant.pilot.is_(False),
             or_(Participant.completed_at.is_not(None), Participant.started_at >= cutoff),
+            holds_a_place(),
         )
     ).all()
     active = last_activity(session, [row.id for row in rows if row.completed_at is None])
@@ -140,6 +144,7 @@ def check_quota_at_completion(
             Participant.pilot.is_(False),
             Participant.completed_at.is_not(None),
             Participant.id != participant.id,
+            holds_a_place(),
         )
     ).all()
     mine = cell_key(participant.between)

@@ -13,7 +13,8 @@
   completes, and the export, `perceptlab codes` and the dashboard show its time beside the
   minimum. A bot on a panel design is not judged by the clock (`quality.clock_exempt`).
 - **Junk sessions** (the design's `quality:` rules, `quality.py`) complete but are held back
-  from their code: that is decided on the stored session, not here.
+  from their code: the reason is stored with the completion (`Participant.held_reason`), and
+  such a session takes no place in the quota.
 - **Adaptive procedures finish**: an adaptive session completes only once every procedure has
   stopped (no next trial is due) and every trial created is answered.
 - **The quota caps completions**: a session whose cell already has its quota of completed
@@ -27,7 +28,13 @@ import logging
 from perceptlab.server.design.schema import Design
 from perceptlab.server.participation.adaptive import progress
 from perceptlab.server.participation.assignment import check_quota_at_completion, lock_experiment
-from perceptlab.server.participation.quality import clock_exempt, elapsed_seconds, seconds_needed
+from perceptlab.server.participation.quality import (
+    answers_of,
+    clock_exempt,
+    elapsed_seconds,
+    held_reasons,
+    seconds_needed,
+)
 from perceptlab.server.refusal import Refusal
 from perceptlab.server.store.models import ExperimentVersion, Participant
 from sqlalchemy import select
@@ -47,8 +54,10 @@ def too_fast(participant: Participant) -> bool:
 
 
 def check_completion(session: Session, participant: Participant, design: Design) -> None:
-    """Refuse an implausibly fast panel session, or one past its cell's quota. The quota check
-    leaves the experiment's lock held: the caller marks the completion and commits."""
+    """Refuse an implausibly fast panel session, or one past its cell's quota; note why the
+    design's rules hold a session's code back (`held_reason`: it then takes no place). The
+    quota check leaves the experiment's lock held: the caller marks the completion and
+    commits."""
     if design.adaptive is not None:
         running = [track.procedure.name for track in progress(session, participant, design).running]
         if running:
@@ -62,7 +71,10 @@ def check_completion(session: Session, participant: Participant, design: Design)
         and too_fast(participant)
     ):
         raise Refusal("conflict", "token", TOO_FAST)
-    if design.assignment.quota is None or participant.pilot:
+    if design.quality is not None:
+        answers = answers_of(session, [participant.id])[participant.id]
+        participant.held_reason = ", ".join(held_reasons(participant, design, answers)) or None
+    if design.assignment.quota is None or participant.pilot or participant.held_reason:
         return
     experiment_id = session.scalar(
         select(ExperimentVersion.experiment_id).where(

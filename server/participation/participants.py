@@ -337,7 +337,7 @@ def public_state(
         completed=participant.completed_at is not None,
         completion_code=(
             participant.completion_code
-            if participant.completed_at and not withheld(session, participant, design)
+            if participant.completed_at and not withheld(session, participant)
             else None
         ),
         calibration=participant.calibration,

@@ -3,10 +3,12 @@
 
 A held session is completed and kept like any other; only its code and the panel's redirect are
 withheld, so a script that answers in no time, always the same, or without watching is paid
-nothing automatically. The reasons name the rule and the session's own figures, never a cell's
-property: they are for the experimenter (`perceptlab codes`, the dashboard, the participants
-listing), and the participant is told only that the session is kept for review. An *include*
-decision (`review/decisions.py`) releases the code.
+nothing automatically. The reason is decided once, at the completion, and stored with it
+(`Participant.held_reason`); until the session is released it takes no place in a quota. The
+reasons name the rule and the session's own figures, never a cell's property: they are for the
+experimenter (`perceptlab codes`, the dashboard, the participants listing), and the participant
+is told only that the session is kept for review. An *include* decision (`review/decisions.py`)
+releases the code.
 
 A bot accepted on a panel design (only where the server allows simulated participants) does
 not wait for its clips, so the playing-time rule does not judge it; the answer rules do.
@@ -29,7 +31,7 @@ from perceptlab.server.store.models import (
     Trial,
     utcnow,
 )
-from sqlalchemy import select
+from sqlalchemy import ColumnElement, or_, select
 from sqlalchemy.orm import Session
 
 _CHUNK = 500  # participants per query: under every database's limit of bound parameters
@@ -141,48 +143,33 @@ class Held:
 
 
 def held_back(session: Session, slug: str) -> dict[int, Held]:
-    """Participant -> why, for every completed session of experiment `slug` that breaks its
-    version's `quality:` rules (released ones too, marked `approved`)."""
-    versions = session.execute(
-        select(ExperimentVersion.id, ExperimentVersion.design)
-        .join(Experiment)
-        .where(Experiment.slug == slug)
-    )
-    designs = {number: Design.model_validate(stored) for number, stored in versions}
-    ruled = [number for number, design in designs.items() if design.quality is not None]
-    if not ruled:
+    """Participant -> why, for every session of experiment `slug` whose code was held back
+    (released ones too, marked `approved`)."""
+    held = session.execute(
+        select(Participant.id, Participant.held_reason)
+        .join(ExperimentVersion, Participant.version_id == ExperimentVersion.id)
+        .join(Experiment, ExperimentVersion.experiment_id == Experiment.id)
+        .where(Experiment.slug == slug, Participant.held_reason.is_not(None))
+    ).all()
+    if not held:
         return {}
-    found = [
-        (participant, designs[participant.version_id])
-        for participant in session.scalars(
-            select(Participant).where(
-                Participant.version_id.in_(ruled), Participant.completed_at.is_not(None)
-            )
-        )
-    ]
-    answers = answers_of(session, [participant.id for participant, _ in found])
-    released = {
-        number
-        for number, decision in decisions_of(session, slug).items()
-        if decision.decision == "include"
+    decisions = decisions_of(session, slug)
+    return {
+        number: Held(reason, number in decisions and decisions[number].decision == "include")
+        for number, reason in held
     }
-    held = {}
-    for participant, design in found:
-        reasons = held_reasons(participant, design, answers[participant.id])
-        if reasons:
-            held[participant.id] = Held(", ".join(reasons), participant.id in released)
-    return held
 
 
-def approved(session: Session, participant: Participant) -> bool:
-    """Whether the experimenter has decided to include this participant."""
-    decision = session.get(Decision, participant.id)
-    return decision is not None and decision.decision == "include"
+def holds_a_place() -> ColumnElement[bool]:
+    """SQL: the session's code was not held back, or the experimenter has released it."""
+    released = select(Decision.participant_id).where(Decision.decision == "include")
+    return or_(Participant.held_reason.is_(None), Participant.id.in_(released))
 
 
-def withheld(session: Session, participant: Participant, design: Design) -> bool:
-    """Whether this completed session's code is held back: a rule broken, no approval."""
-    if participant.completed_at is None or design.quality is None:
+def withheld(session: Session, participant: Participant) -> bool:
+    """Whether this session's code is held back: its rules held it, the experimenter has not
+    included it."""
+    if participant.held_reason is None:
         return False
-    answers = answers_of(session, [participant.id])[participant.id]
-    return bool(held_reasons(participant, design, answers)) and not approved(session, participant)
+    decision = session.get(Decision, participant.id)
+    return decision is None or decision.decision != "include"

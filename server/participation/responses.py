@@ -351,7 +351,7 @@ def complete(session: Session, participant: Participant, design: Design) -> Comp
         check_completion(session, participant, design)  # timing and quota (completion.py)
         participant.completed_at = utcnow()
         session.commit()
-    if withheld(session, participant, design):  # the design's `quality:` rules (quality.py)
+    if withheld(session, participant):  # the design's `quality:` rules (quality.py)
         return CompletionPublic(
             completion_code=None, completed_at=participant.completed_at, held=True
         )

@@ -22,7 +22,6 @@ from perceptlab.server.catalog.registry import Registry
 from perceptlab.server.data.export import iso_utc
 from perceptlab.server.panels.protocols import listed_params, panel_params
 from perceptlab.server.participation.assignment import last_activity, status
-from perceptlab.server.participation.quality import answers_of, held_reasons
 from perceptlab.server.participation.recruiting import recruiting_state
 from perceptlab.server.review.decisions import decisions_of
 from perceptlab.server.review.exclusions import screened_data
@@ -107,7 +106,6 @@ def rows(session: Session, registry: Registry, slug: str, experiment_id: int) ->
     active = last_activity(session, ids)
     decisions = decisions_of(session, slug)
     excluded = _exclusions(session, slug, decisions)
-    answers = answers_of(session, [p.id for p in participants if p.completed_at])
     now = utcnow()
     table = []
     for participant in participants:
@@ -143,9 +141,7 @@ def rows(session: Session, registry: Registry, slug: str, experiment_id: int) ->
                 "decision": decision.decision if decision else None,
                 "decision_reason": decision.reason if decision else "",
                 "completion_code": participant.completion_code if done else None,
-                "held": ", ".join(
-                    held_reasons(participant, design, answers.get(participant.id, []))
-                ),
+                "held": participant.held_reason or "",
             }
         )
     return table

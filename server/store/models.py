@@ -114,6 +114,9 @@ class Participant(Base):
     started_at: Mapped[datetime] = mapped_column(default=utcnow)
     completed_at: Mapped[datetime | None]
     completion_code: Mapped[str | None] = mapped_column(String(64))
+    # Why the design's `quality:` rules held the code back, decided at the completion (None:
+    # given). A held session takes no place in a quota until the experimenter includes it.
+    held_reason: Mapped[str | None] = mapped_column(Text)
     # The least time the session's clips take to play once each (a completion needs it).
     min_seconds: Mapped[float | None] = mapped_column(Float)
     # The page's latest heartbeat (it beats while it is open and visible), for the dashboard.

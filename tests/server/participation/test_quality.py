@@ -14,7 +14,15 @@ import pytest
 from helpers.prolific_fake import TOKEN as PROLIFIC_TOKEN
 from helpers.prolific_fake import FakeProlific
 from helpers.servers import LiveServer
-from helpers.taking_part import app_client, backdate, finish, participant, started
+from helpers.taking_part import (
+    answer_all,
+    app_client,
+    backdate,
+    begin,
+    finish,
+    participant,
+    started,
+)
 from perceptlab.server.cli import main
 from perceptlab.server.config import get_settings
 from perceptlab.server.data.codes import completion_codes
@@ -134,6 +142,26 @@ def test_a_session_as_long_as_its_clips_without_time_to_answer_is_held(client):
     [row] = listed(client).values()
     assert row["flags"].startswith("code held back: finished in ")
     assert "300 ms per answer" in row["flags"]
+
+
+def test_a_held_session_takes_no_place_in_the_quota(client):
+    """quality-quota has one place: a junk session completes without taking it, so the next
+    participant can take part and complete; after them the study is full."""
+    slug = "quality-quota"
+    junk = started(client, slug, prolific=pid())
+    answer_all(client, junk, rt_ms=0)
+    backdate(client, junk, minutes=1)
+    assert finish(client, junk).json()["held"] is True
+    honest = started(client, slug, prolific=pid())
+    for trial, value in zip(honest["trials"], (3, 6), strict=True):
+        body = {"trial_index": trial["index"], "value": value, "rt_ms": 900, "plays": 1}
+        body["idempotency_key"] = uuid.uuid4().hex
+        assert client.post(f"/api/participants/{honest['token']}/responses", json=body).is_success
+    backdate(client, honest, minutes=1)
+    done = finish(client, honest).json()
+    assert done["completion_code"] == "QU0TA1" and done["held"] is False
+    full = begin(client, slug, prolific=pid())
+    assert full.status_code == 403 and "this study is full" in full.text
 
 
 def test_an_approval_by_the_experimenter_releases_the_code(client):
