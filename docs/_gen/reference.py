@@ -18,196 +18,22 @@ command's source), so the pages follow the code when modules move.
 
 from __future__ import annotations
 
-import argparse
 import importlib
 import importlib.util
 import inspect
 import json
 import os
 import re
+import sys
 from pathlib import Path
 
 import mkdocs_gen_files
 
-ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(Path(__file__).parent))  # the pieces beside this script
+from cli_page import cli_page  # noqa: E402
+from pieces import ROOT, cli_imports, code, first_attribute, md, source_note  # noqa: E402
+
 os.environ["COLUMNS"] = "92"  # argparse wraps usage lines to this width
-
-
-def first_attribute(modules: list[str], name: str):
-    """`name` from the first of `modules` that has it (the code is being moved between
-    folders: the newest place is tried first)."""
-    for module in modules:
-        try:
-            found = importlib.import_module(module)
-        except ModuleNotFoundError:
-            continue
-        if hasattr(found, name):
-            return getattr(found, name), module
-    raise RuntimeError(f"docs: none of {modules} has {name!r}; update docs/_gen/reference.py")
-
-
-def cli_imports(name: str) -> list[str]:
-    """The modules the `perceptlab` command imports `name` from, read from its source (a module
-    server/cli.py, or a package server/cli/ with one module per command group)."""
-    import ast
-
-    spec = importlib.util.find_spec("perceptlab.server.cli")
-    if spec is None or spec.origin is None:
-        return []
-    origin = Path(spec.origin)
-    files = sorted(origin.parent.rglob("*.py")) if origin.name == "__init__.py" else [origin]
-    found = []
-    for file in files:
-        package = "perceptlab.server.cli" if origin.name == "__init__.py" else "perceptlab.server"
-        if origin.name == "__init__.py":
-            package = ".".join([package, *file.relative_to(origin.parent).parent.parts])
-        for node in ast.walk(ast.parse(file.read_text(encoding="utf-8"))):
-            if isinstance(node, ast.ImportFrom) and any(a.name == name for a in node.names):
-                if node.level:
-                    base = package.split(".")[: len(package.split(".")) - node.level + 1]
-                    module = ".".join([*base, node.module] if node.module else base)
-                else:
-                    module = node.module
-                if module not in found:
-                    found.append(module)
-    return found
-
-
-def md(text: str | None) -> str:
-    """Plain text (argparse help, schema descriptions, docstrings) made safe for a Markdown
-    table cell: Sphinx roles (:func:`x`) become code, and outside code nothing is markup."""
-    if not text:
-        return ""
-    text = " ".join(str(text).split())
-    text = re.sub(r":[a-z]+:`~?([^`]+)`", r"`\1`", text)
-    parts = re.split(r"(`[^`]*`)", text)
-    return "".join(
-        part if part.startswith("`") else re.sub(r"([\\*_|<>\[\]])", r"\\\1", part)
-        for part in parts
-    )
-
-
-def code(text) -> str:
-    text = str(text)
-    return f"`` {text} ``" if "`" in text else f"`{text}`"
-
-
-def source_note(*where: str) -> str:
-    return (
-        '!!! note "Generated"\n'
-        f"    This page is written from the code when the site is built ({', '.join(where)}).\n"
-        "    Edit the code, not the page.\n\n"
-    )
-
-
-# --- the command line ------------------------------------------------------------------------
-
-
-def _commands(parser: argparse.ArgumentParser, path: list[str], help_text: str | None):
-    yield path, parser, help_text
-    for action in parser._actions:
-        if isinstance(action, argparse._SubParsersAction):
-            helps = {choice.dest: choice.help for choice in action._choices_actions}
-            seen: set[int] = set()
-            for name, sub in action.choices.items():
-                if id(sub) in seen:  # an alias of a command already listed
-                    continue
-                seen.add(id(sub))
-                yield from _commands(sub, [*path, name], helps.get(name))
-
-
-def _anchor(path: list[str]) -> str:
-    return "-".join(path[1:]) or "perceptlab"
-
-
-def _argument_rows(parser: argparse.ArgumentParser) -> list[str]:
-    formatter = parser._get_formatter()
-    exclusive = {
-        id(action): group
-        for group in parser._mutually_exclusive_groups
-        for action in group._group_actions
-    }
-    rows = []
-    for action in parser._actions:
-        if isinstance(action, argparse._HelpAction | argparse._SubParsersAction):
-            continue
-        if action.option_strings:
-            metavar = ""
-            if action.nargs != 0:
-                metavar = " " + formatter._format_args(
-                    action, formatter._get_default_metavar_for_optional(action)
-                )
-            name = ", ".join(f"{option}{metavar}" for option in action.option_strings)
-        else:
-            name = formatter._format_args(
-                action, formatter._get_default_metavar_for_positional(action)
-            )
-        help_text = formatter._expand_help(action) if action.help else ""
-        facts = []
-        if action.choices is not None and not isinstance(action.choices, dict):
-            facts.append("one of " + ", ".join(code(choice) for choice in action.choices))
-        default = action.default
-        if (
-            action.option_strings
-            and default not in (None, False, [], argparse.SUPPRESS)
-            and action.nargs != 0
-        ):
-            facts.append(f"default {code(default)}")
-        if action.required and action.option_strings:
-            facts.append("required")
-        if id(action) in exclusive:
-            others = [a.option_strings[0] for a in exclusive[id(action)]._group_actions]
-            facts.append(
-                ("exactly one of " if exclusive[id(action)].required else "at most one of ")
-                + ", ".join(code(o) for o in others)
-            )
-        if not action.option_strings and action.nargs in ("?", "*"):
-            facts.append("optional")
-        cell = md(help_text)
-        if facts:
-            cell = f"{cell} ({'; '.join(facts)})" if cell else "; ".join(facts)
-        rows.append(f"| {code(name)} | {cell} |")
-    return rows
-
-
-def cli_page() -> str:
-    cli, where = first_attribute(["perceptlab.server.cli"], "main")
-    cli = importlib.import_module(where)
-    build = getattr(cli, "build_parser", None) or cli._parser
-    parser = build()
-    commands = list(_commands(parser, ["perceptlab"], None))
-    out = ["# The `perceptlab` command\n\n", source_note(f"`{where}.{build.__name__}()`")]
-    out.append(md(parser.description) + "\n\n")
-    out.append(
-        "Every command reads the same [settings](settings.md) from the environment: the "
-        "database (`DATABASE_URL`, default `sqlite:///perceptlab.db`), the experiments folder "
-        "(`PERCEPTLAB_EXPERIMENTS_DIR`, default `experiments`) and the others. "
-        "`perceptlab COMMAND --help` prints the same as each section below.\n\n"
-    )
-    out.append("| command | what it does |\n|---|---|\n")
-    for path, sub, help_text in commands[1:]:
-        if any(isinstance(a, argparse._SubParsersAction) for a in sub._actions):
-            continue  # a group: its commands are listed
-        out.append(f"| [{code(' '.join(path))}](#{_anchor(path)}) | {md(help_text)} |\n")
-    out.append("\n")
-    for path, sub, help_text in commands[1:]:
-        level = "#" * min(len(path), 4)
-        out.append(f"{level} `{' '.join(path)}` {{#{_anchor(path)}}}\n\n")
-        if help_text:
-            out.append(md(help_text[0].upper() + help_text[1:]) + ".\n\n")
-        if sub.description and sub.description != help_text:
-            out.append(md(sub.description) + "\n\n")
-        prefix = "usage: "
-        lines = sub.format_usage().removeprefix(prefix).rstrip().split("\n")
-        lines[1:] = [line.removeprefix(" " * len(prefix)) for line in lines[1:]]
-        usage = "\n".join(lines)
-        out.append(f"```text\n{usage}\n```\n\n")
-        rows = _argument_rows(sub)
-        if rows:
-            out.append("| argument | meaning |\n|---|---|\n" + "\n".join(rows) + "\n\n")
-        if sub.epilog:
-            out.append(md(sub.epilog) + "\n\n")
-    return "".join(out)
 
 
 # --- the design schema -----------------------------------------------------------------------
