@@ -141,6 +141,9 @@ class RefusedUntil:
                 self._until = {k: t for k, t in self._until.items() if t > now}
             self._until[key] = now + wait
 
+    def __len__(self) -> int:
+        return len(self._until)
+
     def wait(self, key: Hashable) -> float:
         """Seconds this key is still refused for; 0.0 when it is not."""
         until = self._until.get(key)

@@ -65,10 +65,16 @@ def test_an_event_flood_from_one_token_is_refused_and_stores_nothing_more(api, d
     settings = api.app.state.settings
     assert count(settings, Event) == EVENTS
 
-    # While refused, the same call is answered from memory: no statement reaches the database.
+    # While refused, the same call is answered from memory: it sends the database nothing (no
+    # lookup of the token, no bucket, no event; the app's own timers may query meanwhile).
     seen = statements_during(api)
     assert all(send_event(api, flooder["token"]).status_code == 429 for _ in range(50))
-    assert seen == []
+    ours = [
+        sql
+        for sql in seen
+        if any(t in sql for t in ("participants.token", "start_limits", "events"))
+    ]
+    assert ours == []
 
     # Its answers are still taken, and another token's events are not limited by it.
     assert answer(api, flooder, 0).status_code == 200
@@ -104,7 +110,7 @@ def test_a_made_up_token_is_not_found_and_remembered_nowhere(api):
     made_up = uuid.uuid4().hex
     codes = {send_event(api, made_up).status_code for _ in range(EVENTS + 10)}
     assert codes == {404}
-    assert api.app.state.token_limits.refused._until == {}
+    assert len(api.app.state.token_limits.refused) == 0
 
 
 def test_the_limit_is_shared_by_every_process_on_the_database(database_url, experiments_dir):
