@@ -119,8 +119,8 @@ def test_withdrawing_asks_first_then_erases_every_row_and_logs_no_one(page, live
 
 
 def test_withdrawing_under_keep_keeps_the_answers_marked_and_no_second_start(page, live_server):
-    person = "cee0e0000000000000000001"
-    link = f"{live_server.url}/e/people-panel?PROLIFIC_PID={person}&STUDY_ID=s&SESSION_ID=x"
+    member = "cee0e0000000000000000001"
+    link = f"{live_server.url}/e/people-panel?PROLIFIC_PID={member}&STUDY_ID=s&SESSION_ID=x"
     page.goto(link)
     wait_screen(page, "consent")
     page.keyboard.press("Enter")
@@ -139,7 +139,7 @@ def test_withdrawing_under_keep_keeps_the_answers_marked_and_no_second_start(pag
     engine = create_engine(live_server.database_url)
     with Session(engine) as session:
         person = session.scalar(select(Participant))
-        assert person.client_id == "prolific:keeper1" and person.withdrawn_at is not None
+        assert person.client_id == f"prolific:{member}" and person.withdrawn_at is not None
         assert person.completed_at is None
         values = session.scalars(select(Response.value)).all()
     engine.dispose()
