@@ -253,20 +253,31 @@ def test_review_is_a_dry_run_until_apply_then_approves_rejects_and_returns(
     fake.state.page_size = 2  # the review reads every page too
     add = fake.state.add_submission
     kept, unplayed, unfinished = (
-        add(study, "pid-kept"),
-        add(study, "pid-unplayed"),
-        add(study, "pid-half"),
+        add(study, "00000000000000000000ce01"),
+        add(study, "00000000000000000000ce02"),
+        add(study, "00000000000000000000ce03"),
     )
-    nobody = add(study, "pid-nobody")  # took the study on Prolific, never reached the server
-    active = add(study, "pid-active", status="ACTIVE", completed_at=None)
-    done = add(study, "pid-done", status="APPROVED")
-    take_part(app_client, {"PROLIFIC_PID": "pid-kept", "STUDY_ID": study, "SESSION_ID": kept["id"]})
-    take_part(app_client, {"PROLIFIC_PID": "pid-unplayed", "STUDY_ID": study}, played=False)
-    take_part(app_client, {"PROLIFIC_PID": "pid-half", "STUDY_ID": study}, finish=False)
-    take_part(app_client, {"PROLIFIC_PID": "pid-active", "STUDY_ID": study})
+    nobody = add(
+        study, "00000000000000000000ce04"
+    )  # took the study on Prolific, never reached the server
+    active = add(study, "00000000000000000000ce05", status="ACTIVE", completed_at=None)
+    done = add(study, "00000000000000000000ce06", status="APPROVED")
+    take_part(
+        app_client,
+        {"PROLIFIC_PID": "00000000000000000000ce01", "STUDY_ID": study, "SESSION_ID": kept["id"]},
+    )
+    take_part(
+        app_client, {"PROLIFIC_PID": "00000000000000000000ce02", "STUDY_ID": study}, played=False
+    )
+    take_part(
+        app_client, {"PROLIFIC_PID": "00000000000000000000ce03", "STUDY_ID": study}, finish=False
+    )
+    take_part(app_client, {"PROLIFIC_PID": "00000000000000000000ce05", "STUDY_ID": study})
     # the same Prolific id in an earlier Prolific study is not this submission's session
-    take_part(app_client, {"PROLIFIC_PID": "pid-nobody", "STUDY_ID": "an-older-study"})
-    take_part(app_client, {"PROLIFIC_PID": "pid-done", "STUDY_ID": study})
+    take_part(
+        app_client, {"PROLIFIC_PID": "00000000000000000000ce04", "STUDY_ID": "an-older-study"}
+    )
+    take_part(app_client, {"PROLIFIC_PID": "00000000000000000000ce06", "STUDY_ID": study})
 
     code, out, err = run(capsys, "review", "prolific-test", study)
     assert code == 0, err
@@ -315,8 +326,10 @@ def test_review_is_a_dry_run_until_apply_then_approves_rejects_and_returns(
 @pytest.mark.slow
 def test_review_can_ask_the_excluded_to_return_instead(fake, capsys, app_client):
     study = new_study(fake)
-    unplayed = fake.state.add_submission(study, "pid-u")
-    take_part(app_client, {"PROLIFIC_PID": "pid-u", "STUDY_ID": study}, played=False)
+    unplayed = fake.state.add_submission(study, "00000000000000000000ce07")
+    take_part(
+        app_client, {"PROLIFIC_PID": "00000000000000000000ce07", "STUDY_ID": study}, played=False
+    )
     code, out, err = run(
         capsys, "review", "prolific-test", study, "--excluded", "return", "--apply"
     )
