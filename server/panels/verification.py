@@ -37,6 +37,7 @@ MIN_INTERVAL_S = 1.0  # between two listings of one study
 STUDY_TTL_S = 600.0  # how long a study's check (readable, this experiment's) holds
 RETRY_AFTER_S = 30
 TIMEOUT_S = 5.0  # a start waits no longer for one answer of Prolific's
+MAX_STUDIES = 1000  # study checks remembered (made-up STUDY_IDs included) before starting over
 UNREACHABLE = (
     "your place cannot be confirmed with Prolific just now: please try again in a minute "
     "(the page tries again by itself)"
@@ -102,6 +103,8 @@ class ProlificCheck:
             if error.status != 404:
                 raise
             ours = False  # not a study this token can see
+        if len(self._studies) >= MAX_STUDIES:  # made-up STUDY_IDs must not fill the memory
+            self._studies.clear()
         self._studies[(slug, study_id)] = (time.monotonic(), ours)
         return ours
 
