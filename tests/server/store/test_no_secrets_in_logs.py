@@ -100,19 +100,23 @@ class Killer(threading.Thread):
 
 
 def _until_stored(send, statuses: list[int]) -> httpx.Response:
-    """`send()` again while the server says the database is away (503), as the page does."""
+    """`send()` again while the server says the database is away (503) or asks to slow down
+    (429, after its Retry-After), as the page does."""
     deadline = time.monotonic() + RETRY_FOR_S
     while True:
         try:
             reply = send()
         except httpx.TransportError:
             reply = None
+        wait = 0.05
         if reply is not None:
             statuses.append(reply.status_code)
-            if reply.status_code != 503:
+            if reply.status_code not in (429, 503):
                 return reply
+            if reply.status_code == 429:
+                wait = float(reply.headers.get("retry-after", 1))
         assert time.monotonic() < deadline, "no reply but 503s for a minute"
-        time.sleep(0.05)
+        time.sleep(wait)
 
 
 def _take_part(url: str, slug: str, panel: dict, answers: dict, statuses: list) -> str:
@@ -189,7 +193,7 @@ def test_killed_database_connections_leave_no_secret_in_any_log_line(
         log = server.stop()
         drop()
     assert killer.killed > 0 and statuses.count(503) > 0, "the load met no database failure"
-    assert set(statuses) <= {200, 503}, sorted(set(statuses))
+    assert set(statuses) <= {200, 429, 503}, sorted(set(statuses))
     assert "database unavailable" in log  # the failures were logged ...
     secret_values = [
         ADMIN_TOKEN,
