@@ -40,6 +40,7 @@ HASH_DIGITS = 32  # 128 bits: no two clips collide
 MISSING = "missing"  # the name given to a clip whose file is gone: it is never served
 CACHE_CONTROL = "public, max-age=31536000, immutable"
 CATCH_UP_S = 0.2  # how often unknown names look for clips rendered by other processes
+STORE = ".pinned"  # where a clip folder keeps a copy of each pinned clip (`clip_store.py`)
 
 
 @dataclass(frozen=True)
@@ -147,8 +148,9 @@ class ClipLibrary:
         return clip.seconds if clip is not None else None
 
     def clips(self) -> list[Clip]:
-        """Every clip served, by design file."""
-        return [self._by_file[file] for file in sorted(self._by_file)]
+        """Every clip served, by design file (not the copies of pinned clips)."""
+        files = [file for file in sorted(self._by_file) if not file.startswith(f"{STORE}/")]
+        return [self._by_file[file] for file in files]
 
     def current(self, file: str) -> Clip | None:
         """`file` as it is on disk now; None if it is missing or outside the clip folder."""

@@ -5,10 +5,11 @@ is stored with it (`ExperimentVersion.clip_pins`, file → digest, and `clip_dir
 were in), and a version is its design text *and* those digests: clips rebuilt with other bytes
 are a new version for newcomers, as an edited design is. A participant's clip URLs name their own
 version's digests, and a digest is served from any folder a version of the experiment named, by
-any file name a version pinned it under, as long as that file still has those bytes. So moving
-``clips.dir``, rebuilding or deleting clips never puts other bytes behind a started session's
-URL: its clips are served as they were, or, once no folder holds them, not at all (404). A
-version whose clips are gone takes no newcomers, and the dashboard says why (`Registry.problems`).
+any file name a version pinned it under while that file still has those bytes, or from the copy
+the folder keeps of it (`clip_store.py`). So moving ``clips.dir``, rebuilding or deleting clips
+never changes the bytes behind a started session's URL: its clips are served as they were, or,
+once no folder holds them (the folder itself deleted), not at all (404). A version whose clips
+are gone takes no newcomers, and the dashboard says why (`Registry.problems`).
 
 Clips rendered on demand for adaptive procedures are not pinned (they may not exist yet when the
 version is recorded): they are served by file from the current folder (`ClipLibrary`), as are the
@@ -22,9 +23,10 @@ import json
 import threading
 import time
 from collections.abc import Callable, Iterable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
+from perceptlab.server.catalog.clip_store import stored
 from perceptlab.server.catalog.clips import CATCH_UP_S, MISSING, Clip, ClipLibrary
 from perceptlab.server.design.adaptive import FOLDER
 from perceptlab.server.store.models import Experiment, ExperimentVersion
@@ -174,13 +176,17 @@ class VersionedClips:
         return known
 
     def locate(self, name: str) -> Clip | None:
-        """Any folder's file, of those pinned under `name`, that still has these bytes."""
+        """Any folder's file, of those pinned under `name`, that still has these bytes, or else
+        the copy a folder keeps of them."""
+        files = sorted(self._files.get(name, ()))
+        if not files:
+            return None
         for folder in list(self._folders):
             library = self._folder_of(folder)
-            for file in sorted(self._files.get(name, ())):
+            for file in [*files, stored(name)]:
                 clip = library.current(file)
-                if clip is not None and clip.name == name:
-                    return clip
+                if clip is not None and clip.name == name:  # a copy: named as a design names it
+                    return clip if file in files else replace(clip, file=files[0])
         return None
 
     def _catch_up(self) -> None:

@@ -20,6 +20,7 @@ import threading
 from dataclasses import dataclass
 from pathlib import Path
 
+from perceptlab.server.catalog.clip_store import keep
 from perceptlab.server.catalog.clips import ClipLibrary, design_files
 from perceptlab.server.catalog.pins import Pins, VersionedClips, identity, pin, stored_pins
 from perceptlab.server.design.loading import DesignError, LoadedDesign, load_design
@@ -110,6 +111,7 @@ class Registry:
         slug = loaded.design.slug
         digests = pin(self._folder(slug, loaded.clip_dir), design_files(loaded.design))
         version_id, number = self._record(loaded, digests)
+        keep(self._folder(slug, loaded.clip_dir), digests)  # a rebuild leaves these bytes
         clips = VersionedClips(
             self._folder(slug, loaded.clip_dir),
             lambda folder: self._folder(slug, folder),

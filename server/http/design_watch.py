@@ -22,6 +22,7 @@ from pathlib import Path
 
 import anyio.to_thread
 from fastapi import FastAPI
+from perceptlab.server.catalog.clips import STORE
 from perceptlab.server.catalog.registry import Registry
 from perceptlab.server.design.adaptive import FOLDER as ADAPTIVE
 from watchfiles import Change, DefaultFilter, awatch
@@ -34,11 +35,12 @@ TICK_S = 1.0  # how often folders that do not exist yet are looked for (a stat e
 class DesignChanges(DefaultFilter):
     """Changes that may change what is served: not the clips rendered on demand (under
     `adaptive/`, each new one found by the clip library when asked for, without a reload, and
-    written while sessions run) nor the hidden temporary files a render writes first."""
+    written while sessions run), the copies of pinned clips (`clip_store.py`), nor the hidden
+    temporary files a render writes first."""
 
     def __call__(self, change: Change, path: str) -> bool:
         parts = Path(path).parts
-        if ADAPTIVE in parts[:-1] or parts[-1].startswith("."):
+        if {ADAPTIVE, STORE} & set(parts[:-1]) or parts[-1].startswith("."):
             return False
         return super().__call__(change, path)
 

@@ -1,7 +1,8 @@
 """A session's clips are part of its version: moving ``clips.dir`` to a folder with other files
 of the same names serves started sessions the same bytes at the same URLs and newcomers the new
-ones; once a version's clips are gone from every folder its URLs are not served (never other
-bytes), a served version whose clips are gone takes no newcomers, and the dashboard says why."""
+ones, and so does deleting or rebuilding a clip; once a version's clips are gone from every
+folder (the folder deleted) its URLs are not served (never other bytes), a served version whose
+clips are gone takes no newcomers, and the dashboard says why."""
 
 from __future__ import annotations
 
@@ -105,6 +106,13 @@ def test_moving_the_clip_folder_mid_study_serves_started_sessions_the_same_bytes
         newcomer = start(client)
         assert newcomer["version"] == 2
         assert set(served_bytes(client, newcomer).values()) == folder_bytes(tmp_path / "clips-b")
+
+        # In the old folder a clip deleted and another rebuilt with other bytes: the started
+        # session is still served the bytes it started with (the folder kept a copy of each).
+        (tmp_path / "clips-a" / FILES[0]).unlink()
+        shutil.copy(tmp_path / "clips-b" / FILES[1], tmp_path / "clips-a" / FILES[1])
+        assert served_bytes(client, resumed) == before
+        assert client.app.state.registry.problems == []
 
         # The old folder deleted: version 1's clips are nowhere, so its URLs are not served
         # (404, never the new folder's file of the same name) and the dashboard says so.

@@ -232,13 +232,15 @@ def test_a_clip_rebuilt_while_serving_gets_a_new_name(sqlite_url, tmp_path, expe
     ) as client:
         library = client.app.state.registry.clips("small")
         old = library.name("model-9-1.mp4")
-        assert client.get(f"/e/small/clips/{old}").status_code == 200
+        before = client.get(f"/e/small/clips/{old}")
+        assert before.status_code == 200
         clip = folder / "clips" / "model-9-1.mp4"
         clip.write_bytes(variant(clip.read_bytes()))  # rebuilt: other bytes under the same file
         new = library.name("model-9-1.mp4")
         assert new != old and new == digest(clip) + ".mp4"
-        assert client.get(f"/e/small/clips/{old}").status_code == 404
         assert client.get(f"/e/small/clips/{new}").content == clip.read_bytes()
+        # The old name keeps its bytes, for the sessions of the version that pinned them.
+        assert client.get(f"/e/small/clips/{old}").content == before.content != clip.read_bytes()
 
 
 def test_clips_of_an_older_version_are_still_served(sqlite_url, tmp_path, experiments_dir):

@@ -70,21 +70,18 @@ def test_a_clip_built_while_serving_becomes_playable_without_restart(sqlite_url,
         assert clip.status_code == 200 and clip.headers["content-type"] == "video/mp4"
         assert clip.content[4:8] == b"ftyp"  # an MP4 file
         # Clips rebuilt while serving with other bytes are a new version, whose newcomers get
-        # them under their new (content) names; the old bytes are gone, so their name is no
-        # longer served: here r-model.mp4 is rebuilt with r-linear's frames.
+        # them under their new (content) names; the started session keeps its URLs and bytes
+        # (the folder kept a copy): here r-model.mp4 is rebuilt with r-linear's frames.
         clips = folder / "clips" / "reload-test"
-        names = {t["clip_url"] for t in state["trials"]}
+        names = {t["clip_url"]: client.get(t["clip_url"]).content for t in state["trials"]}
         assert len(names) == 3
         (clips / "r-model.mp4").write_bytes((clips / "r-linear.mp4").read_bytes())
         until(lambda: client.get("/api/e/reload-test/config").json()["version"] == 2)
         now = {t["clip_url"] for t in start(client)["trials"]}
-        assert len(now) == 2 and now < names
-        (gone,) = names - now
-        assert client.get(gone).status_code == 404
+        assert len(now) == 2 and now < set(names)
         kept = client.get(f"/api/participants/{state['token']}").json()["trials"]
-        assert {t["clip_url"].endswith("/missing") for t in kept} == {True, False}
-        (said,) = client.app.state.registry.problems  # version 1 has a participant
-        assert said.startswith("reload-test version 1: 1 of its clips are no longer in")
+        assert {t["clip_url"]: client.get(t["clip_url"]).content for t in kept} == names
+        assert client.app.state.registry.problems == []
 
 
 @pytest.mark.slow
