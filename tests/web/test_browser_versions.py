@@ -158,18 +158,21 @@ def test_a_refused_answer_keeps_the_page_on_its_trial_with_a_message(page, versi
     notice = page.locator("#notice")
     notice.wait_for(state="visible")
     assert "value must be an integer from 1 to 5" in notice.inner_text()
-    page.wait_for_selector("body[data-trial='1'][data-phase='ready']")
+    # Asked again at its rating: the clip has played, and this design allows no replay.
+    page.wait_for_selector("body[data-trial='1'][data-phase='rating']")
     assert page.inner_text("#progress") == "Trial 2 of 6"
     assert points_shown(page) == 5
     pressed = {0: 3, 1: 4, 2: 2, 3: 1, 4: 5, 5: 3}
-    for index in range(1, TRIALS):
+    page.keyboard.press(str(pressed[1]))
+    page.wait_for_selector("body[data-trial='2'][data-phase='ready']")
+    assert notice.is_hidden()
+    for index in range(2, TRIALS):
         rate_likert(page, index, pressed[index])
-        if index == 1:
-            assert notice.is_hidden()
     wait_screen(page, "done")
     rows = export(server, "versions-test")
     assert [int(row["trial"]) for row in rows] == list(range(TRIALS))
     assert [int(float(row["response"])) for row in rows] == [pressed[i] for i in range(TRIALS)]
+    assert {row["plays"] for row in rows} == {"1"}
     # The refused answer is kept in the browser and reported to the server as an event.
     kept = page.evaluate(
         "Object.entries(localStorage).filter(([k]) => k.endsWith('.refused')).map(([, v]) => v)"
