@@ -47,8 +47,10 @@ EXPORTED_AS = {"value": "response"}  # the table's column -> the export's (the a
 SPREAD = "scales"
 RECEIVED = {"received_at": "the server's clock when the response was stored, UTC ISO-8601"}
 SESSION: dict[str, str] = {
-    "completion_code": "the session's code, shown at its end (empty until completed); one the "
-    "design's quality rules held back was not shown (perceptlab codes says why)",
+    "completion_code": "the session's code, shown at its end (empty until completed); not "
+    "shown when the design's quality rules held it back",
+    "held_reason": "why the design's quality rules held the session's code back (empty: it "
+    "was given); an include decision releases it",
     "completed_at": "when the session was completed (server clock, UTC), empty if not",
     "session_s": "seconds from the start to the completion (server clock)",
     "min_session_s": "seconds the session's clips take to play once each: a completed "
@@ -179,6 +181,7 @@ def session_columns(participant: Participant, decision: Decision | None = None) 
     done = participant.completed_at
     return {
         "completion_code": participant.completion_code if done else None,
+        "held_reason": participant.held_reason,
         "completed_at": iso_utc(done),
         "session_s": round((done - participant.started_at).total_seconds(), 1) if done else None,
         "min_session_s": None

@@ -26,6 +26,8 @@ from helpers.taking_part import (
 from perceptlab.server.cli import main
 from perceptlab.server.config import get_settings
 from perceptlab.server.data.codes import completion_codes
+from perceptlab.server.data.export import export_rows
+from perceptlab.server.data.export_tables import participants_table
 from perceptlab.server.design.loading import DesignError, load_design
 from perceptlab.server.planning.bots import simulate
 from perceptlab.server.review.decisions import decide
@@ -127,6 +129,11 @@ def test_a_junk_session_completes_but_gets_no_code_nor_redirect(client, answers,
     assert row["completion_code"] == "" and row["flags"] == f"code held back: {reason}"
     dashboard = client.get(f"/admin/e/{SLUG}", headers=admin()).json()
     assert [r["flags"] for r in dashboard["codes"]] == [f"code held back: {reason}"]
+    with client.app.state.db.sessions() as session:  # the exports say so too
+        _, rows = export_rows(session, SLUG)
+        people = participants_table(session, SLUG).rows
+    assert {row["held_reason"] for row in rows} == {reason}
+    assert [person["held_reason"] for person in people] == [reason]
 
 
 def test_a_session_as_long_as_its_clips_without_time_to_answer_is_held(client):
