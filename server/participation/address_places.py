@@ -2,12 +2,12 @@
 
 Without a check with the panel (`panels/verification.py`), a panel id of the right format is
 all a start needs, so one machine could make up ids and fill a quota: the start limit alone
-(`limits.py`) admits about a hundred starts in a minute and a bit. Here a study with a quota
-gives one client address at most `places_per_address` (a setting, 3 by default) places at once,
-counted as the quota counts them (`assignment.py`: completed, or still able to finish); a place
-given back (the session went quiet) can be taken again. A few people of one household or lab
-still fit; more from one address (a classroom behind one router) need it in
-`rate_limit_exempt`. The address is kept only as a keyed hash (`Participant.address`).
+(`limits.py`) admits about a hundred starts in a minute and a bit. Here a panel study with a
+quota gives one client address at most `places_per_address` (a setting, 3 by default) places at
+once, counted as the quota counts them (`assignment.py`: completed, or still able to finish); a
+place given back (the session went quiet) can be taken again. A few people of one household
+still fit; more from one address need it in `rate_limit_exempt`. A link study is not bounded:
+it has no panel id to make up, and a lab's computers often share one address. The address is kept only as a keyed hash (`Participant.address`).
 """
 
 from __future__ import annotations
@@ -50,6 +50,10 @@ def refuse_crowded_address(
     (call with the experiment's lock held, so simultaneous starts are counted one by one)."""
     if design.assignment.quota is None:
         return  # no quota to fill: a place taken keeps no one else out
+    if design.recruitment == "link":
+        # A link has no panel id to make up (a person is a browser), and a lab's computers
+        # usually share one address: the bound is for panel ids no panel has checked.
+        return
     if places_of_address(session, design, experiment_id, address) >= limit:
         raise Refusal(
             "rate_limited",
