@@ -11,8 +11,8 @@ from memory until then (`http/throttle.py` answers it before routing), so a floo
 database work. A token no participant has is refused as before (404) and remembered nowhere.
 
 The numbers are well above what the page sends (`web/static/`): a heartbeat every 20 s and when
-the page is shown again; an event per focus, visibility or full-screen change and per clip
-failure; the state and config at a load or reload, and the state after each adaptive trial.
+the page is shown again; an event per play (`played`, once a trial), per focus, visibility or
+full-screen change and per clip failure; the state and config at a load or reload, and the state after each adaptive trial.
 A token that floods them adds at most `burst` + `per_minute` rows a minute (events: some
 2 kB each at most, the schema's limit), and another worker's lease at most `LEASE` - 1 more.
 """
@@ -32,7 +32,7 @@ CallKind = Literal["events", "heartbeats", "reads", "writes"]
 
 
 LIMITS: dict[CallKind, Limit] = {
-    "events": Limit(per_minute=30, burst=60),
+    "events": Limit(per_minute=120, burst=120),  # a played event per trial, and the others
     "heartbeats": Limit(per_minute=12, burst=20),
     "reads": Limit(per_minute=60, burst=60),  # an adaptive trial every second, sustained
     "writes": Limit(per_minute=10, burst=20),  # calibration and completion: once or twice
