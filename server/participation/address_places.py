@@ -7,7 +7,8 @@ quota gives one client address at most `places_per_address` (a setting, 3 by def
 once, counted as the quota counts them (`assignment.py`: completed, or still able to finish); a
 place given back (the session went quiet) can be taken again. A few people of one household
 still fit; more from one address need it in `rate_limit_exempt`. A link study is not bounded:
-it has no panel id to make up, and a lab's computers often share one address. The address is kept only as a keyed hash (`Participant.address`).
+it has no panel id to make up, and a lab's computers often share one address. The address
+is kept only as a keyed hash (`Participant.address`).
 """
 
 from __future__ import annotations

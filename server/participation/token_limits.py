@@ -12,7 +12,8 @@ database work. A token no participant has is refused as before (404) and remembe
 
 The numbers are well above what the page sends (`web/static/`): a heartbeat every 20 s and when
 the page is shown again; an event per play (`played`, once a trial), per focus, visibility or
-full-screen change and per clip failure; the state and config at a load or reload, and the state after each adaptive trial.
+full-screen change and per clip failure; the state and config at a load or reload, and the
+state after each adaptive trial.
 A token that floods them adds at most `burst` + `per_minute` rows a minute (events: some
 2 kB each at most, the schema's limit), and another worker's lease at most `LEASE` - 1 more.
 """

@@ -203,9 +203,7 @@ FETCHED = """window.__fetches.map(([method, url, start, end]) => {
 
 @pytest.mark.postgres  # busy_server is on PostgreSQL when one is reachable
 @pytest.mark.serial  # the waits are those of its own 20 sessions, not of another test's load
-def test_twenty_concurrent_adaptive_sessions_get_every_clip_without_a_stall(
-    browser, busy_server
-):
+def test_twenty_concurrent_adaptive_sessions_get_every_clip_without_a_stall(browser, busy_server):
     rng = random.Random(16)
     contexts = [browser.new_context() for _ in range(SESSIONS)]
     pages = [context.new_page() for context in contexts]
