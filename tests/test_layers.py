@@ -25,6 +25,7 @@ BASE = {"perceptlab.server.refusal", "perceptlab.server.config"}
 FEATURES = [
     "perceptlab.server.catalog",
     "perceptlab.server.participation",
+    "perceptlab.server.trust",
     "perceptlab.server.data",
     "perceptlab.server.review",
     "perceptlab.server.planning",

@@ -143,8 +143,8 @@ def _review(args: argparse.Namespace) -> int:
     from collections import Counter
 
     from perceptlab.server.panels import prolific_plan as plan
-    from perceptlab.server.participation.quality import held_back
     from perceptlab.server.review.exclusions import screened_data
+    from perceptlab.server.trust.quality import held_back
 
     with database_session() as session:
         excluded = screened_data(session, args.slug).excluded

@@ -4,7 +4,7 @@ A session that breaks one completes (its answers are stored and exported) but is
 and no redirect to the panel; the experimenter sees why (`perceptlab codes`, the dashboard, the
 participants listing) and may still approve it with an *include* decision. The rules are judged
 on the server's data only: its clock from the start to the completion, and the answers stored
-(`perceptlab.server.participation.quality` applies them). Without the block no rule applies.
+(`perceptlab.server.trust.quality` applies them). Without the block no rule applies.
 Each rule is turned off with `null`.
 """
 

@@ -16,10 +16,10 @@ from fastapi import Depends, Path, Request
 from perceptlab.server.catalog.registry import Registry, Served
 from perceptlab.server.design.schema import Design
 from perceptlab.server.participation.participants import find_participant
-from perceptlab.server.participation.token_limits import CallKind
 from perceptlab.server.refusal import Refusal
 from perceptlab.server.store.db import Database
 from perceptlab.server.store.models import Participant
+from perceptlab.server.trust.token_limits import CallKind
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
 

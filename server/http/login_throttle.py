@@ -1,7 +1,7 @@
 """Wrong admin tokens, throttled per client address.
 
 Each wrong token offered (the login form, or a program's `Authorization: Bearer`) takes one from
-the address's bucket in the database (`perceptlab.server.participation.limits`), shared by every
+the address's bucket in the database (`perceptlab.server.trust.limits`), shared by every
 worker and instance; once it is empty, every token offered from that address is refused (429,
 Retry-After) until it refills, the right one too: otherwise the refusals themselves would
 say which guess was right. The process remembers the refusal, so while it lasts a guess costs
@@ -16,9 +16,9 @@ import time
 from collections.abc import Callable
 
 from perceptlab.server.participation.installation import installation_secret, keyed_hash
-from perceptlab.server.participation.limits import Limit, RefusedUntil, take
 from perceptlab.server.refusal import Refusal
 from perceptlab.server.store.db import Database
+from perceptlab.server.trust.limits import Limit, RefusedUntil, take
 from sqlalchemy.orm import Session
 
 # An experimenter mistyping the token a few times never meets it; a guesser gets 5 a minute.

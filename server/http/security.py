@@ -5,7 +5,7 @@ this server (clips play from blob: URLs made of fetched files), so the Content-S
 allows nothing else; `frame-ancestors` (and `form-action`, for the MTurk-style form POST back to
 the panel) name only the configured panel origins. The headers go on every response, errors
 included. (Session starts are rate limited in the start route, in the database, so every worker
-and instance shares the limit: `perceptlab.server.participation.limits`. Secrets are kept out of
+and instance shares the limit: `perceptlab.server.trust.limits`. Secrets are kept out of
 the logs
 by `perceptlab.server.http.logs`.)
 

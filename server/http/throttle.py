@@ -1,7 +1,7 @@
 """The participant calls refused a moment ago, refused again before routing; and where the
 app keeps its throttles (`install_throttles`).
 
-When a token's call is past its limit (`perceptlab.server.participation.token_limits`), the
+When a token's call is past its limit (`perceptlab.server.trust.token_limits`), the
 process remembers that call (method and path) until its Retry-After. This plain-ASGI middleware
 answers it from that memory, with the same 429, before the request is routed, its body parsed
 or a database thread taken, after holding it for up to `token_limits.HOLD_S`: a flood from one
@@ -15,7 +15,7 @@ import anyio
 from fastapi import FastAPI
 from perceptlab.server.http.errors import error_response
 from perceptlab.server.http.login_throttle import LoginThrottle
-from perceptlab.server.participation.token_limits import TokenLimits, refusal
+from perceptlab.server.trust.token_limits import TokenLimits, refusal
 from starlette.types import ASGIApp, Receive, Scope, Send
 
 

@@ -25,7 +25,6 @@ from typing import Literal
 from perceptlab.server.design.schedule import between_cells
 from perceptlab.server.design.schema import Design
 from perceptlab.server.panels.protocols import full_message
-from perceptlab.server.participation.quality import holds_a_place
 from perceptlab.server.refusal import Refusal
 from perceptlab.server.store.models import (
     Event,
@@ -35,6 +34,7 @@ from perceptlab.server.store.models import (
     Response,
     utcnow,
 )
+from perceptlab.server.trust.quality import holds_a_place
 from sqlalchemy import Select, func, or_, select, update
 from sqlalchemy.orm import Session
 

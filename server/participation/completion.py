@@ -28,15 +28,15 @@ import logging
 from perceptlab.server.design.schema import Design
 from perceptlab.server.participation.adaptive import progress
 from perceptlab.server.participation.assignment import check_quota_at_completion, lock_experiment
-from perceptlab.server.participation.quality import (
+from perceptlab.server.refusal import Refusal
+from perceptlab.server.store.models import ExperimentVersion, Participant
+from perceptlab.server.trust.quality import (
     answers_of,
     clock_exempt,
     elapsed_seconds,
     held_reasons,
     seconds_needed,
 )
-from perceptlab.server.refusal import Refusal
-from perceptlab.server.store.models import ExperimentVersion, Participant
 from sqlalchemy import select
 from sqlalchemy.orm import Session
 

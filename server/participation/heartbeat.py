@@ -1,5 +1,5 @@
 """The page's heartbeat: while a session's page is open and visible it says so every 20 s
-(`web/static/heartbeat.js`), so the dashboard can tell who is there now (last seen), also
+(`web/static/net/heartbeat.js`), so the dashboard can tell who is there now (last seen), also
 between answers (a clip playing, a participant reading the instructions).
 
 A beat is one UPDATE of the participant's row; a finished session's beats are ignored.

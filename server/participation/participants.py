@@ -14,7 +14,6 @@ from perceptlab.server.design.schema import Design
 from perceptlab.server.panels.protocols import panel_params
 from perceptlab.server.panels.verification import prolific_check
 from perceptlab.server.participation.adaptive import start_procedures
-from perceptlab.server.participation.address_places import refuse_crowded_address
 from perceptlab.server.participation.assignment import assign_cell, lock_experiment
 from perceptlab.server.participation.identity import (
     Identity,
@@ -24,9 +23,7 @@ from perceptlab.server.participation.identity import (
     secret_hash,
 )
 from perceptlab.server.participation.installation import keyed_hash
-from perceptlab.server.participation.quality import withheld
 from perceptlab.server.participation.recruiting import check_open
-from perceptlab.server.participation.tombstones import refuse_buried
 from perceptlab.server.refusal import Refusal
 from perceptlab.server.schemas import ParticipantCreate, ParticipantPublic, TrialPublic
 from perceptlab.server.store.models import (
@@ -36,6 +33,9 @@ from perceptlab.server.store.models import (
     Response,
     Trial,
 )
+from perceptlab.server.trust.address_places import refuse_crowded_address
+from perceptlab.server.trust.quality import withheld
+from perceptlab.server.trust.tombstones import refuse_buried
 from sqlalchemy import func, or_, select
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session

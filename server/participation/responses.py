@@ -14,7 +14,6 @@ from perceptlab.server.panels.protocols import completion
 from perceptlab.server.participation.adaptive import ClipService, next_trial
 from perceptlab.server.participation.completion import check_completion
 from perceptlab.server.participation.participants import answered_indices, trial_count
-from perceptlab.server.participation.quality import withheld
 from perceptlab.server.refusal import Refusal
 from perceptlab.server.schemas import (
     RECORDED,
@@ -25,6 +24,7 @@ from perceptlab.server.schemas import (
     ResponsePublic,
 )
 from perceptlab.server.store.models import Event, Participant, Response, Trial, utcnow
+from perceptlab.server.trust.quality import withheld
 from sqlalchemy import Connection, Insert, ScalarSelect, bindparam, func, insert, select, update
 from sqlalchemy.dialects import postgresql, sqlite
 from sqlalchemy.exc import IntegrityError

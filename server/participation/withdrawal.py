@@ -24,7 +24,6 @@ import logging
 
 from perceptlab.server.design.schema import Design
 from perceptlab.server.panels.protocols import RETURN
-from perceptlab.server.participation.tombstones import bury
 from perceptlab.server.refusal import Refusal
 from perceptlab.server.store.db import checkpoint
 from perceptlab.server.store.models import (
@@ -35,6 +34,7 @@ from perceptlab.server.store.models import (
     Participant,
     utcnow,
 )
+from perceptlab.server.trust.tombstones import bury
 from sqlalchemy import delete, select, update
 from sqlalchemy.orm import Session
 

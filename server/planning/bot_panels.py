@@ -2,7 +2,7 @@
 
 Each has the format of the panel's own ids, so the server checks it as it checks a person's;
 the bot's start also says `simulated: true`, which a server takes on a panel design only when
-it allows simulated participants (`participation/simulated.py`). The study's ids (Prolific's
+it allows simulated participants (`trust/simulated.py`). The study's ids (Prolific's
 STUDY_ID, an MTurk-style hitId) are one per run, as every participant of a study shares them;
 the participant's own (PROLIFIC_PID and SESSION_ID, workerId and assignmentId, a custom
 panel's id and parameters) are new for each bot.

@@ -3,8 +3,8 @@
 
 import assert from "node:assert/strict";
 import { afterEach, beforeEach, mock, test } from "node:test";
-import { createApi, request } from "../../web/static/api.js";
-import { REQUEST_TIMEOUT_MS } from "../../web/static/retry.js";
+import { createApi, request } from "../../web/static/net/api.js";
+import { REQUEST_TIMEOUT_MS } from "../../web/static/net/retry.js";
 import { elapse, fakeServer, HANG, idle, OFFLINE } from "./fakes.mjs";
 
 beforeEach(() => mock.timers.enable({ apis: ["setTimeout", "Date"] }));

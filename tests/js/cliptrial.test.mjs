@@ -4,10 +4,10 @@
 
 import assert from "node:assert/strict";
 import { afterEach, beforeEach, mock, test } from "node:test";
-import { info as choiceInfo, runChoice } from "../../web/static/choice.js";
-import { mayPlay } from "../../web/static/cliptrial.js";
+import { info as choiceInfo, runChoice } from "../../web/static/trials/choice.js";
+import { mayPlay } from "../../web/static/trials/cliptrial.js";
 import { t } from "../../web/static/messages.js";
-import { info as ratingInfo } from "../../web/static/trial.js";
+import { info as ratingInfo } from "../../web/static/trials/trial.js";
 import { fakePage } from "./fake-dom.mjs";
 import { fakeWindow, idle } from "./fakes.mjs";
 

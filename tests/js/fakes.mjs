@@ -4,7 +4,7 @@
 import { readFileSync } from "node:fs";
 import { useMessages } from "../../web/static/messages.js";
 import { Session } from "../../web/static/session.js";
-import { memoryStorage } from "../../web/static/storage.js";
+import { memoryStorage } from "../../web/static/participant/storage.js";
 import { fakePage } from "./fake-dom.mjs";
 
 export const MESSAGES = JSON.parse(

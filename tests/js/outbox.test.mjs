@@ -3,9 +3,9 @@
 
 import assert from "node:assert/strict";
 import { afterEach, beforeEach, mock, test } from "node:test";
-import { Outbox } from "../../web/static/outbox.js";
-import { REQUEST_TIMEOUT_MS } from "../../web/static/retry.js";
-import { memoryStorage } from "../../web/static/storage.js";
+import { Outbox } from "../../web/static/net/outbox.js";
+import { REQUEST_TIMEOUT_MS } from "../../web/static/net/retry.js";
+import { memoryStorage } from "../../web/static/participant/storage.js";
 import { elapse, fakeServer, HANG, idle, OFFLINE } from "./fakes.mjs";
 
 beforeEach(() => mock.timers.enable({ apis: ["setTimeout", "Date"] }));

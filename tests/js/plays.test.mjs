@@ -6,10 +6,10 @@
 
 import assert from "node:assert/strict";
 import { afterEach, beforeEach, mock, test } from "node:test";
-import { runChoice } from "../../web/static/choice.js";
-import { playedBefore, sinceOpened } from "../../web/static/plays.js";
+import { runChoice } from "../../web/static/trials/choice.js";
+import { playedBefore, sinceOpened } from "../../web/static/trials/plays.js";
 import { runTrialAt } from "../../web/static/timeline.js";
-import { askWithdraw, onWithdrawKey } from "../../web/static/withdrawal.js";
+import { askWithdraw, onWithdrawKey } from "../../web/static/participant/withdrawal.js";
 import { fakePage } from "./fake-dom.mjs";
 import { fakePlugin, fakeSession, fakeWindow, idle, sent, sessionState } from "./fakes.mjs";
 

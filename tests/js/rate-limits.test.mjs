@@ -4,10 +4,10 @@
 
 import assert from "node:assert/strict";
 import { afterEach, beforeEach, mock, test } from "node:test";
-import { createApi } from "../../web/static/api.js";
-import { INTERVAL_MS, startHeartbeat } from "../../web/static/heartbeat.js";
-import { Outbox } from "../../web/static/outbox.js";
-import { memoryStorage } from "../../web/static/storage.js";
+import { createApi } from "../../web/static/net/api.js";
+import { INTERVAL_MS, startHeartbeat } from "../../web/static/net/heartbeat.js";
+import { Outbox } from "../../web/static/net/outbox.js";
+import { memoryStorage } from "../../web/static/participant/storage.js";
 import { elapse, fakeServer, idle } from "./fakes.mjs";
 
 beforeEach(() => mock.timers.enable({ apis: ["setTimeout", "setInterval", "Date"] }));

@@ -9,7 +9,7 @@ import {
   MAX_BACKOFF_MS,
   MAX_RETRY_AFTER_MS,
   retryWait,
-} from "../../web/static/retry.js";
+} from "../../web/static/net/retry.js";
 
 const withRetryAfter = (value) => ({
   headers: { get: (name) => (name === "Retry-After" ? value : null) },

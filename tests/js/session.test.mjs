@@ -4,7 +4,7 @@
 
 import assert from "node:assert/strict";
 import { afterEach, beforeEach, mock, test } from "node:test";
-import { noConsentUrl } from "../../web/static/panel.js";
+import { noConsentUrl } from "../../web/static/participant/panel.js";
 import { decline, start } from "../../web/static/start.js";
 import { PLUGINS, runTrialAt } from "../../web/static/timeline.js";
 import { t } from "../../web/static/messages.js";

@@ -4,7 +4,7 @@
 import assert from "node:assert/strict";
 import { afterEach, beforeEach, mock, test } from "node:test";
 import { t } from "../../web/static/messages.js";
-import { checkFresh, wentOnElsewhere } from "../../web/static/tabs.js";
+import { checkFresh, wentOnElsewhere } from "../../web/static/participant/tabs.js";
 import { runTrialAt } from "../../web/static/timeline.js";
 import { fakeSession, HANG, idle, sent, sessionState } from "./fakes.mjs";
 

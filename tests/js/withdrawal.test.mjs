@@ -11,7 +11,7 @@ import {
   cancelWithdraw,
   confirmWithdraw,
   onWithdrawKey,
-} from "../../web/static/withdrawal.js";
+} from "../../web/static/participant/withdrawal.js";
 import { fakeSession, HANG, idle, sent, sessionState } from "./fakes.mjs";
 
 beforeEach(() => mock.timers.enable({ apis: ["setTimeout", "Date"] }));

@@ -104,6 +104,6 @@ def test_the_trial_type_declares_the_response_body_the_api_takes(page, live_serv
     that is the response body the API accepts, field for field."""
     page.goto(f"{live_server.url}/e/demo")
     wait_screen(page, "consent")
-    declared = page.evaluate("import('/static/trial.js').then((trial) => trial.info)")
+    declared = page.evaluate("import('/static/trials/trial.js').then((trial) => trial.info)")
     assert declared["name"] == "rate-clip"
     assert {*declared["data"], "idempotency_key"} == set(ResponseCreate.model_fields)

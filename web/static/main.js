@@ -9,12 +9,17 @@
 // screens.js, api.js and outbox.js (on retry.js's policy), identity.js and storage.js.
 
 import { useMessages, t } from "./messages.js";
-import { checkFresh } from "./tabs.js";
+import { checkFresh } from "./participant/tabs.js";
 import { Session } from "./session.js";
 import { agree, beginTrials, decline, start } from "./start.js";
-import { openStorage } from "./storage.js";
+import { openStorage } from "./participant/storage.js";
 import { runTrialAt } from "./timeline.js";
-import { askWithdraw, cancelWithdraw, confirmWithdraw, onWithdrawKey } from "./withdrawal.js";
+import {
+  askWithdraw,
+  cancelWithdraw,
+  confirmWithdraw,
+  onWithdrawKey,
+} from "./participant/withdrawal.js";
 
 const config = JSON.parse(document.getElementById("config").textContent);
 useMessages(config.messages);

@@ -7,16 +7,16 @@
 // Nothing here touches the browser on import: the page's `document`, `window`, `storage` and
 // `fetch` are handed in (main.js hands the browser's).
 
-import { createApi } from "./api.js";
-import { ClipLoader } from "./clips.js";
-import { startHeartbeat } from "./heartbeat.js";
-import { clientId, panelParams, randomId } from "./identity.js";
+import { createApi } from "./net/api.js";
+import { ClipLoader } from "./trials/clips.js";
+import { startHeartbeat } from "./net/heartbeat.js";
+import { clientId, panelParams, randomId } from "./participant/identity.js";
 import { t } from "./messages.js";
-import { Outbox } from "./outbox.js";
-import { answerRefused } from "./recovery.js";
+import { Outbox } from "./net/outbox.js";
+import { answerRefused } from "./participant/recovery.js";
 import { createScreens, showVersion } from "./screens.js";
-import { studyStore } from "./storage.js";
-import { claimTab } from "./tabs.js";
+import { studyStore } from "./participant/storage.js";
+import { claimTab } from "./participant/tabs.js";
 import { PLUGINS } from "./timeline.js";
 
 export class Session {

@@ -3,12 +3,12 @@
 // the questions asked before, the screen calibration and the instructions, up to the first trial
 // (timeline.js).
 
-import { calibrate } from "./calibration.js";
-import { deviceClass, deviceLeftOut, isTouch, touchKeys } from "./device.js";
-import { browserId, resumeSecret } from "./identity.js";
+import { calibrate } from "./trials/calibration.js";
+import { deviceClass, deviceLeftOut, isTouch, touchKeys } from "./participant/device.js";
+import { browserId, resumeSecret } from "./participant/identity.js";
 import { t } from "./messages.js";
-import { panelReturn } from "./panel.js";
-import { askQuestions } from "./questions.js";
+import { panelReturn } from "./participant/panel.js";
+import { askQuestions } from "./trials/questions.js";
 import { finish, runTrialAt, settle } from "./timeline.js";
 
 export async function start(session) {

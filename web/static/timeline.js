@@ -3,14 +3,14 @@
 // cliptrial.js); its answer goes to the outbox, and the next trial follows (in an adaptive session
 // once the server has made it).
 
-import { progressValues, settled } from "./adaptive.js";
-import { choiceTrial } from "./choice.js";
-import { randomId } from "./identity.js";
+import { progressValues, settled } from "./trials/adaptive.js";
+import { choiceTrial } from "./trials/choice.js";
+import { randomId } from "./participant/identity.js";
 import { t } from "./messages.js";
-import { leave } from "./panel.js";
-import { forgetPlayed, keepPlayed, loadPlayed, playedBefore } from "./plays.js";
-import { askQuestions } from "./questions.js";
-import { ratingTrial } from "./trial.js";
+import { leave } from "./participant/panel.js";
+import { forgetPlayed, keepPlayed, loadPlayed, playedBefore } from "./trials/plays.js";
+import { askQuestions } from "./trials/questions.js";
+import { ratingTrial } from "./trials/trial.js";
 
 // The trial types, by the page config's `trial`.
 export const PLUGINS = { rating: ratingTrial, choice: choiceTrial };

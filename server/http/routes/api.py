@@ -29,7 +29,6 @@ from perceptlab.server.http.page_config import PageConfig, page_config
 from perceptlab.server.participation.adaptive import Pending, pending, progress
 from perceptlab.server.participation.heartbeat import beat
 from perceptlab.server.participation.installation import installation_secret
-from perceptlab.server.participation.limits import limit_starts
 from perceptlab.server.participation.participants import Arrival, public_state, start_or_resume
 from perceptlab.server.participation.responses import (
     add_event,
@@ -38,7 +37,6 @@ from perceptlab.server.participation.responses import (
     plays_seen,
     save_response,
 )
-from perceptlab.server.participation.simulated import admit_simulated
 from perceptlab.server.schemas import (
     CalibrationCreate,
     CompletionPublic,
@@ -49,6 +47,8 @@ from perceptlab.server.schemas import (
     ResponsePublic,
 )
 from perceptlab.server.store.models import Participant
+from perceptlab.server.trust.limits import limit_starts
+from perceptlab.server.trust.simulated import admit_simulated
 from sqlalchemy.orm import Session
 
 router = APIRouter(prefix="/api")

@@ -11,11 +11,11 @@ from perceptlab.server.catalog.registry import Served
 from perceptlab.server.config import Settings
 from perceptlab.server.http.deps import AsParticipantDep, DbDep, ReadsDep, ServedDep, Token
 from perceptlab.server.participation.answers import answered, save_answers
-from perceptlab.server.participation.limits import limit_starts
 from perceptlab.server.participation.participants import device_refusal
 from perceptlab.server.participation.withdrawal import withdraw
 from perceptlab.server.schemas import Storable
 from perceptlab.server.store.models import RefusedDevice
+from perceptlab.server.trust.limits import limit_starts
 from pydantic import BaseModel, ConfigDict, Field
 from sqlalchemy.orm import Session
 

@@ -23,9 +23,9 @@ from helpers.paths import ROOT
 from helpers.servers import LiveServer
 from perceptlab.server.config import Settings
 from perceptlab.server.http.app import create_app
-from perceptlab.server.participation.limits import take_start
 from perceptlab.server.planning.bots import simulate
 from perceptlab.server.store.db import make_engine, make_sessionmaker
+from perceptlab.server.trust.limits import take_start
 
 SERVE = """
 import sys, uvicorn

@@ -2,7 +2,7 @@
 // tablets), else "desktop". The wording follows it ("Tap" or "Press"), and a design's
 // `devices:` may admit only one kind.
 
-import { t } from "./messages.js";
+import { t } from "../messages.js";
 
 export const deviceClass = (window = globalThis.window) =>
   window.matchMedia("(pointer: coarse)").matches ? "touch" : "desktop";

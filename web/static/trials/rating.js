@@ -3,8 +3,8 @@
 // rating. The Likert scale is a labelled radio group of one evenly spaced row (any width, any
 // zoom); the slider shows no thumb and no fill until it is first moved, so it suggests no value.
 
-import { isTouch } from "./device.js";
-import { t } from "./messages.js";
+import { isTouch } from "../participant/device.js";
+import { t } from "../messages.js";
 
 // `record` (one of several scales, `scales.js`): the widget reports each change with
 // `onAnswer` and leaves the answer to the trial's own Enter or button; the Likert row is then

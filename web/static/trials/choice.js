@@ -6,7 +6,7 @@
 // playing, timing, ending) is the clip trial's (cliptrial.js).
 
 import { ClipTrial, clipTrialType } from "./cliptrial.js";
-import { t } from "./messages.js";
+import { t } from "../messages.js";
 
 export const info = {
   name: "choose-clip",

@@ -4,9 +4,9 @@
 // page asks the first trial the server still needs again, saying why, on the session's own
 // version.
 
-import { t } from "./messages.js";
+import { t } from "../messages.js";
 import { wentOn } from "./tabs.js";
-import { runTrialAt } from "./timeline.js";
+import { runTrialAt } from "../timeline.js";
 
 export async function answerRefused(session, { item, status: code, message }) {
   if (session.stopped) return;

@@ -9,8 +9,8 @@
 // whose clips already played (`played`: the withdraw dialog or a reload stopped it after a play)
 // opens its answer at once, as it was (plays.js).
 
-import { isTouch } from "./device.js";
-import { t } from "./messages.js";
+import { isTouch } from "../participant/device.js";
+import { t } from "../messages.js";
 import { playRecord, sinceOpened } from "./plays.js";
 
 const RELOAD_CLIP_MS = 3000;

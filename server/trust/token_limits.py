@@ -25,8 +25,8 @@ import time
 from collections.abc import Callable
 from typing import Literal
 
-from perceptlab.server.participation.limits import Limit, RefusedUntil, take
 from perceptlab.server.refusal import Refusal
+from perceptlab.server.trust.limits import Limit, RefusedUntil, take
 from sqlalchemy.orm import Session
 
 CallKind = Literal["events", "heartbeats", "reads", "writes"]

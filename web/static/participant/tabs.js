@@ -2,8 +2,8 @@
 // would otherwise answer trials twice and overwrite the outbox they share; and a page whose
 // session went on without it (another browser answered, or completed it) stops too.
 
-import { request } from "./api.js";
-import { t } from "./messages.js";
+import { request } from "../net/api.js";
+import { t } from "../messages.js";
 
 // This tab claims the session `token`; when another tab claims it, this one stops.
 export function claimTab(session, token) {

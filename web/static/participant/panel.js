@@ -2,7 +2,7 @@
 // ExternalQuestion form POST, both as the server's completion reply says), and for someone who
 // declines or withdraws (the panel's wording, or Prolific's no-consent code).
 
-import { t } from "./messages.js";
+import { t } from "../messages.js";
 
 // Where someone who declines goes: the config's `no_consent_url` (Prolific's completion URL with
 // the design's no-consent code), null when the design has none.

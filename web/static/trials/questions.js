@@ -2,7 +2,7 @@
 // as everywhere (Tab between items, arrows within a group of options, Enter sends). Resolves
 // with the answers once the form is sent; the server checks them again.
 
-import { t } from "./messages.js";
+import { t } from "../messages.js";
 
 function field(question, index) {
   const id = `q-${index}`;

@@ -54,7 +54,7 @@ class Answer:
 
 def clock_exempt(participant: Participant, design: Design) -> bool:
     """A simulated session on a panel design: admitted only by a server that allows them
-    (`perceptlab.server.participation.simulated`), and it does not play its clips."""
+    (`perceptlab.server.trust.simulated`), and it does not play its clips."""
     return participant.simulated and design.recruitment != "link"
 
 

@@ -5,7 +5,7 @@
 // trial (loading, playing, timing, ending) is the clip trial's (cliptrial.js).
 
 import { ClipTrial, clipTrialType } from "./cliptrial.js";
-import { t } from "./messages.js";
+import { t } from "../messages.js";
 import { buildLikert, buildSlider } from "./rating.js";
 import { buildScales } from "./scales.js";
 

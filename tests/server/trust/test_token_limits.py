@@ -10,10 +10,10 @@ import uuid
 import pytest
 from fastapi.testclient import TestClient
 from helpers.taking_part import answer, app_client, count, start
-from perceptlab.server.participation.limits import take
-from perceptlab.server.participation.token_limits import LEASE, LIMITS
 from perceptlab.server.store.db import make_engine, make_sessionmaker
 from perceptlab.server.store.models import Event, Response
+from perceptlab.server.trust.limits import take
+from perceptlab.server.trust.token_limits import LEASE, LIMITS
 from sqlalchemy import event
 
 EVENTS = LIMITS["events"].burst

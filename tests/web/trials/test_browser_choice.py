@@ -55,7 +55,7 @@ def test_a_fixed_pair_session_by_keyboard_exports_what_was_chosen_in_the_order_s
 ):
     page.goto(f"{live_server.url}/e/choice-page")
     wait_screen(page, "consent")
-    declared = page.evaluate("import('/static/choice.js').then((trial) => trial.info)")
+    declared = page.evaluate("import('/static/trials/choice.js').then((trial) => trial.info)")
     assert declared["name"] == "choose-clip"
     # The rating trial's fields, except the several scales a choice has none of.
     assert {*declared["data"], "idempotency_key", "scales"} == set(ResponseCreate.model_fields)

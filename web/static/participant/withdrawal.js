@@ -3,10 +3,10 @@
 // have (plays.js). Withdrawing deletes the session's answers or keeps them, as the design says,
 // and shows the panel's way back.
 
-import { t } from "./messages.js";
+import { t } from "../messages.js";
 import { panelReturn } from "./panel.js";
-import { forgetPlayed } from "./plays.js";
-import { nextAdaptive, runTrialAt } from "./timeline.js";
+import { forgetPlayed } from "../trials/plays.js";
+import { nextAdaptive, runTrialAt } from "../timeline.js";
 
 export function askWithdraw(session) {
   session.withdrawFrom = session.screen;

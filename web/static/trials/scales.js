@@ -4,8 +4,8 @@
 // Likert row, arrows to a slider; Tab moves between them); Enter, or the button, gives the
 // answer once every scale has a value, and otherwise says which are missing.
 
-import { isTouch } from "./device.js";
-import { t } from "./messages.js";
+import { isTouch } from "../participant/device.js";
+import { t } from "../messages.js";
 import { buildLikert, buildSlider } from "./rating.js";
 
 // `onAnswer(values)` gets {name: value} for every scale, in the design's order.
