@@ -38,7 +38,7 @@ def screened_data(session: Session, slug: str, *, include_pilot: bool = False) -
         by_participant.setdefault(row["participant"], []).append(row)
     # Each participant's catch trials are those of the version they ran: a catch trial removed
     # (or changed) later still judges the sessions that saw it.
-    answers = _catch_answers(session, slug)
+    answers = catch_answers(session, slug)
     excluded, devices = [], {}
     for number in sorted(people):
         reasons = _reasons(people[number], by_participant.get(number, []), rules, answers, devices)
@@ -58,7 +58,7 @@ def screened_data(session: Session, slug: str, *, include_pilot: bool = False) -
     return Screened(design, pd.DataFrame(kept, columns=columns), excluded)
 
 
-def _catch_answers(session: Session, slug: str) -> dict[tuple[int, str], CatchTrial]:
+def catch_answers(session: Session, slug: str) -> dict[tuple[int, str], CatchTrial]:
     """(version number, catch stimulus id) -> the catch trial, over every stored version."""
     versions = session.execute(
         select(ExperimentVersion.number, ExperimentVersion.design)

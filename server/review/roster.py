@@ -25,6 +25,7 @@ from perceptlab.server.participation.assignment import last_activity, status
 from perceptlab.server.participation.recruiting import recruiting_state
 from perceptlab.server.review.decisions import decisions_of
 from perceptlab.server.review.exclusions import screened_data
+from perceptlab.server.review.quality import quality
 from perceptlab.server.store.models import (
     Decision,
     Event,
@@ -44,18 +45,20 @@ _EXCLUSIONS: dict[tuple[str, str], tuple[tuple, float, dict[int, str]]] = {}
 
 
 def roster(session: Session, registry: Registry, slug: str, since: str | None = None) -> dict:
-    """`{"stamp", "recruiting", "rows"}`, or only `{"stamp", "unchanged": True}` when `since`
-    is the current stamp."""
+    """`{"stamp", "recruiting", "rows", "quality"}` (the pictures' figures, `quality.py`), or
+    only `{"stamp", "unchanged": True}` when `since` is the current stamp."""
     experiment_id = session.scalar(select(Experiment.id).where(Experiment.slug == slug))
     if experiment_id is None:
         raise ValueError(f"slug: no experiment '{slug}' in the database")
     stamp = change_stamp(session, experiment_id)
     if since == stamp:
         return {"stamp": stamp, "unchanged": True}
+    served = registry.get(slug)
     return {
         "stamp": stamp,
         "recruiting": recruiting_state(session, experiment_id),
         "rows": rows(session, registry, slug, experiment_id),
+        "quality": quality(session, served, experiment_id) if served else None,
     }
 
 
