@@ -57,11 +57,15 @@ class Registry:
         self._reloading = threading.Lock()
         self.folder: Path | None = None
         self.problems: list[str] = []
+        self._quiet = False  # the first load of a caller that lists the problems itself
 
-    def load_folder(self, folder: Path) -> None:
-        """Serve every valid design in `folder`; remember the problems of the others."""
+    def load_folder(self, folder: Path, *, log_problems: bool = True) -> None:
+        """Serve every valid design in `folder`; remember the problems of the others (and log
+        them, unless the caller shows them itself: `perceptlab serve` lists them after the URLs)."""
         self.folder = folder
+        self._quiet = not log_problems
         self.reload()
+        self._quiet = False  # later reloads (edits, new clips) log what changed
 
     def reload(self) -> list[str]:
         """Read the folder again; serve what changed. The slugs given a new version to serve."""
@@ -81,7 +85,7 @@ class Registry:
                     changed.append(served.design.slug)
                     log.info("serving %s version %d", served.design.slug, served.version_number)
             gone = self._gone_clips()
-            if problems + gone != self.problems:
+            if problems + gone != self.problems and not self._quiet:
                 for problem in problems:
                     log.error("design not served: %s", problem)
                 for line in gone:
@@ -220,10 +224,12 @@ def stored_designs(session: Session, slug: str) -> list[Design]:
 def _summary(path: Path, error: DesignError) -> str:
     """One line per design that is not served: its first problem, and how many there are."""
     first, count = str(error.problems[0]), len(error.problems)
-    text = first if count == 1 else f"{first} (and {count - 1} more problems)"
     if all("clip file not found" in problem.message for problem in error.problems):
-        text += f"; build its clips with: perceptlab stimuli build {path}"
-    return text
+        # Clips not built yet: the usual case on a fresh checkout, said in one short line.
+        clips = "1 clip" if count == 1 else f"{count} clips"
+        build = f"perceptlab stimuli build {path}"
+        return f"{path}: {clips} not built (clip file not found); build with: {build}"
+    return first if count == 1 else f"{first} (and {count - 1} more problems)"
 
 
 def _find_or_create_version(

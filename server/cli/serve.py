@@ -58,8 +58,9 @@ def _serve(args: argparse.Namespace) -> int:
         if token is not None:
             os.environ["PERCEPTLAB_ADMIN_TOKEN"] = token
             get_settings.cache_clear()
-    app = create_app()  # fails early, with a clear message, on an out-of-date database
-    # (each design that is not served has been logged, with its first problem)
+    # Fails early, with a clear message, on an out-of-date database. The designs it cannot
+    # serve are listed below, after what a newcomer came for: the URLs.
+    app = create_app(log_problems=False)
     base = f"http://{args.host}:{args.port}"
     for slug in app.state.registry.slugs():
         print(f"Participant URL: {base}/e/{slug}", flush=True)
@@ -69,6 +70,16 @@ def _serve(args: argparse.Namespace) -> int:
             f"Admin token (development, kept across restarts): {settings().admin_token}",
             flush=True,
         )
+    problems = app.state.registry.problems
+    if problems:
+        folder = settings().experiments_dir
+        print(
+            f"Not served ({len(problems)}; `perceptlab validate {folder}/SLUG.yaml` says why "
+            "in full):",
+            flush=True,
+        )
+        for problem in problems:
+            print(f"  {problem}", flush=True)
     options = {
         "host": args.host,
         "port": args.port,

@@ -39,7 +39,9 @@ async def lifespan(app: FastAPI) -> AsyncIterator[None]:
         await anyio.to_thread.run_sync(app.state.renderer.close)
 
 
-def create_app(settings: Settings | None = None) -> FastAPI:
+def create_app(settings: Settings | None = None, *, log_problems: bool = True) -> FastAPI:
+    """The app over every design of the settings' folder; the designs it cannot serve are logged
+    (or, with `log_problems=False`, only kept in ``app.state.registry.problems``)."""
     settings = settings or get_settings()
     settings.check_production()
     engine = make_engine(settings.database_url, pool_size=settings.db_threads)
@@ -50,7 +52,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         )
     db = Database(engine, settings.db_threads, settings.db_queue)
     registry = Registry(db.sessions)
-    registry.load_folder(settings.experiments_dir)
+    registry.load_folder(settings.experiments_dir, log_problems=log_problems)
 
     app = FastAPI(title="perceptlab", version=__version__, lifespan=lifespan)
     app.state.settings, app.state.db, app.state.registry = settings, db, registry
