@@ -16,6 +16,7 @@ from perceptlab.analysis.report import apa  # noqa: E402
 
 def _cell(value) -> str:
     if isinstance(value, float):
+        value = apa.zeroed(value)
         return apa.fmt_num(value, 4) if abs(value) >= 1e-3 or value == 0 else f"{value:.3g}"
     return "–" if value is None else html.escape(str(value))
 

@@ -33,8 +33,22 @@ def fmt_df(df) -> str:
     return str(int(round(df))) if abs(df - round(df)) < 1e-9 else f"{df:.2f}"
 
 
+# Below this in magnitude a number is a rounding error of an exact 0 (4.44e-16 from
+# subtracting two equal means computed in different orders): it is printed as 0.
+TINY = 1e-12
+
+
+def zeroed(x):
+    """``x``, or 0.0 where it is a rounding error of 0 (``abs(x) < TINY``; never "-0").
+
+    >>> zeroed(4.44e-16), zeroed(-6.66e-16), zeroed(0.25)
+    (0.0, 0.0, 0.25)
+    """
+    return 0.0 if isinstance(x, float) and abs(x) < TINY else x
+
+
 def fmt_num(x, digits: int = 2) -> str:
-    return "n/a" if not _defined(x) else f"{x:.{digits}f}"
+    return "n/a" if not _defined(x) else f"{zeroed(x):.{digits}f}"
 
 
 def anova_line(row: dict, correction: str | None = None, effect_size: bool = True) -> str:

@@ -1,18 +1,14 @@
-"""Self-contained HTML report (Jinja2 template, matplotlib figures inlined as PNG).
+"""Self-contained HTML report (Jinja2 template, figures inlined as SVG by :mod:`.plots`).
 
-``stylesheet_text`` and ``html_table`` live in :mod:`._html` and are re-exported here.
+``stylesheet_text`` and ``html_table`` live in :mod:`._pieces` and are re-exported here.
 """
 
 from __future__ import annotations
 
 import jinja2
 import markupsafe
-from perceptlab.analysis.report._pieces import (  # plt: pyplot on the headless backend
-    html_table,
-    plt,
-    stylesheet_text,
-)
-from perceptlab.analysis.report._pieces import png_base64 as _png
+from perceptlab.analysis.report._pieces import html_table, stylesheet_text
+from perceptlab.analysis.report.plots import means_plot, participant_means
 
 __all__ = ["figures", "html_table", "stylesheet_text", "to_html"]
 
@@ -22,7 +18,7 @@ TEMPLATE = jinja2.Template(
     """<!doctype html>
 <html lang="en"><head><meta charset="utf-8"><title>{{ title }}</title>
 {% if stylesheet %}<link rel="stylesheet" href="{{ stylesheet }}">{% else %}<style>
-{{ css }}</style>{% endif %}</head><body>
+{{ css }}</style>{% endif %}</head><body><main>
 <h1>{{ title }}</h1>
 <p class="note">{{ summary }}</p>
 {% if preregistration %}<p id="preregistration"
@@ -47,14 +43,16 @@ corrected p-values are given for within effects; η²G is generalized eta square
 {% if contrasts_table %}<h2>Planned contrasts</h2>{{ contrasts_table }}
 <p class="note">{{ contrasts_note }}</p>{% endif %}
 {% if figures %}<h2>Figures</h2>
-<p class="note">Estimated marginal means; error bars are 95 % confidence intervals
-(within-participant Cousineau-Morey intervals for effects with within factors,
-between-participant intervals otherwise).</p>
-{% for fig in figures %}<figure><img alt="{{ fig.alt }}" src="data:image/png;base64,{{ fig.png }}">
-<figcaption>{{ fig.alt }}</figcaption></figure>{% endfor %}{% endif %}
+<p class="note">Estimated marginal means (points) with 95 % confidence intervals (lines):
+within-participant intervals (Cousineau's normalisation with Morey's correction) for effects
+with within factors, between-participant intervals otherwise; each figure names its own.
+{% if scale_range %}The y axis is the rating scale's range. {% endif %}{% if with_participants
+%}The faint dots are each participant's means.{% endif %}</p>
+{% for fig in figures %}<figure>{{ fig.svg }}
+<figcaption>{{ fig.caption }}</figcaption></figure>{% endfor %}{% endif %}
 <h2>Excluded participants</h2>{{ excluded_table }}
 <h2>Rows left out</h2>{{ dropped_table }}
-</body></html>
+</main></body></html>
 """,
     autoescape=True,
 )
@@ -78,52 +76,12 @@ ADJUST_NOTES = {
 }
 
 
-def _error_bar(row: dict) -> float:
-    """Half-width of the 95 % CI: Cousineau-Morey's where defined, else between-participant."""
-    value = row.get("ci_cm") if row.get("ci_cm") is not None else row.get("ci")
-    return value or 0.0
-
-
-def bar_chart(rows: list[dict], factor: str, dv: str) -> dict:
-    fig, ax = plt.subplots(figsize=(4.2, 3.2))
-    labels = [str(r[factor]) for r in rows]
-    ax.bar(
-        labels,
-        [r["emm"] for r in rows],
-        yerr=[_error_bar(r) for r in rows],
-        capsize=4,
-        color="#7aa6c2",
-        edgecolor="#2f5d7c",
-    )
-    ax.set_xlabel(factor)
-    ax.set_ylabel(dv)
-    ax.spines[["top", "right"]].set_visible(False)
-    return {"alt": f"{dv} by {factor}", "png": _png(fig)}
-
-
-def interaction_plot(rows: list[dict], x: str, trace: str, dv: str) -> dict:
-    fig, ax = plt.subplots(figsize=(4.6, 3.2))
-    xs = list(dict.fromkeys(str(r[x]) for r in rows))
-    for level in dict.fromkeys(str(r[trace]) for r in rows):
-        sub = {str(r[x]): r for r in rows if str(r[trace]) == level}
-        ax.errorbar(
-            xs,
-            [sub[v]["emm"] for v in xs],
-            yerr=[_error_bar(sub[v]) for v in xs],
-            marker="o",
-            capsize=3,
-            label=f"{trace}={level}",
-        )
-    ax.set_xlabel(x)
-    ax.set_ylabel(dv)
-    ax.legend(frameon=False, fontsize=8)
-    ax.spines[["top", "right"]].set_visible(False)
-    return {"alt": f"{dv}: {x} × {trace} interaction", "png": _png(fig)}
-
-
-def figures(result: dict) -> list[dict]:
-    """Bar charts of every main effect, interaction plots of every two-way interaction."""
-    dv = result.get("meta", {}).get("dv", "response")
+def figures(result: dict, data=None, scale_range: tuple[float, float] | None = None) -> list[dict]:
+    """A point-and-interval plot (:func:`~.plots.means_plot`) of every main effect and every
+    two-way interaction; each participant's means drawn behind them where ``data`` (the
+    frame analysed) is given; the y axis the scale's ``scale_range`` where given."""
+    meta = result.get("meta", {})
+    dv = meta.get("dv", "response")
     by_effect: dict[str, list[dict]] = {}
     for row in result["descriptives"]:
         by_effect.setdefault(row["effect"], []).append(row)
@@ -132,22 +90,27 @@ def figures(result: dict) -> list[dict]:
         factors = effect.split(":")
         if len(out) >= MAX_FIGURES:
             break
-        if len(factors) == 1:
-            out.append(bar_chart(rows, factors[0], dv))
-        elif len(factors) == 2:
-            out.append(interaction_plot(rows, factors[1], factors[0], dv))
+        if len(factors) <= 2:
+            people = participant_means(data, meta, factors) if data is not None else None
+            out.append(means_plot(rows, factors, dv, len(out), people, scale_range))
     return out
 
 
 def to_html(
-    result: dict, data=None, title: str | None = None, stylesheet: str | None = None
+    result: dict,
+    data=None,
+    title: str | None = None,
+    stylesheet: str | None = None,
+    scale_range: tuple[float, float] | None = None,
 ) -> str:
     """Render the result of :func:`~.result.analyze` as one HTML page.
 
     ``stylesheet`` is the URL of ``report.css`` where the page is served under a
     Content-Security-Policy without inline styles; without it the style is inlined, so a
-    saved report is self-contained. ``data`` is not needed (the figures are drawn from
-    ``result["descriptives"]``) and is accepted for symmetry with the other front ends.
+    saved report is self-contained. ``data``, the frame that was analysed, adds each
+    participant's means to the figures (drawn faintly behind the means).
+    ``scale_range`` (low, high), the rating scale's ends, is the figures' y axis (without
+    it, the data's range).
     """
     from perceptlab.analysis.report.result import (
         ANOVA_KEYS,
@@ -191,7 +154,9 @@ def to_html(
             "emmeans' (integer orthogonal polynomials of equally spaced levels, in the "
             "levels' order, whatever their values)."
         ),
-        figures=figures(result),
+        figures=figures(result, data, scale_range),
+        scale_range=scale_range,
+        with_participants=data is not None,
         excluded_table=html_table(result["excluded"]),
         dropped_table=html_table(result.get("dropped_rows", [])),
         warnings=meta.get("warnings", []),

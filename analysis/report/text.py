@@ -20,7 +20,7 @@ def design_summary(meta: dict) -> str:
     ...                       "model": "mixed", "n_trials": 30, "random": ["participant"]}))
     ... # doctest: +NORMALIZE_WHITESPACE
     rating, 3 participants, 30 trials (one row per trial, none averaged; random intercepts:
-    participant); within: a; between: -
+    participant); within: a
     """
     if meta.get("model") == "mixed":
         terms = meta.get("random") or []
@@ -32,10 +32,12 @@ def design_summary(meta: dict) -> str:
         how = f"{meta.get('n_trials', '?')} trials (one row per trial, none averaged; {random})"
     else:
         how = "trials averaged per participant x cell"
-    return (
-        f"{meta.get('dv', 'response')}, {meta.get('n_participants', '?')} participants, "
-        f"{how}; within: {', '.join(meta.get('within', [])) or '-'}; "
-        f"between: {', '.join(meta.get('between', [])) or '-'}"
+    factors = [
+        f"{kind}: {', '.join(meta[kind])}" for kind in ("within", "between") if meta.get(kind)
+    ]  # a kind without factors is not named ("between: -" said nothing)
+    return "; ".join(
+        [f"{meta.get('dv', 'response')}, {meta.get('n_participants', '?')} participants, {how}"]
+        + factors
     )
 
 
@@ -43,7 +45,7 @@ def _table(rows: list[dict], keys: list[str]) -> str:
     if not rows:
         return "  (none)"
     frame = pd.DataFrame(rows)[keys]
-    return frame.to_string(index=False, float_format=lambda x: f"{x:.4g}", na_rep="-")
+    return frame.to_string(index=False, float_format=lambda x: f"{apa.zeroed(x):.4g}", na_rep="-")
 
 
 def _title(meta: dict) -> str:

@@ -157,6 +157,8 @@ def _analyze(args: argparse.Namespace) -> int:
             session, args.slug, given=given_options(args), screened=screened
         )
     args.title = getattr(args, "title", None) or declared.design.title
+    if getattr(args, "format", "text") == "html":  # the figures need the data and the scale
+        return _written(lambda: reports.html(declared, progress=_progress, title=args.title), args)
     return _written(lambda: _formatted(reports.analysed(declared, _progress), args), args)
 
 
@@ -236,10 +238,10 @@ def render(frame, args, call: dict | None = None) -> str:
     )
     if getattr(args, "preregistration", None):  # {"message", "matches", ...} from the caller
         result["meta"]["preregistration"] = args.preregistration
-    return _formatted(result, args)
+    return _formatted(result, args, frame)
 
 
-def _formatted(result: dict, args) -> str:
+def _formatted(result: dict, args, frame=None) -> str:
     """A result of `analyze()` in ``args``' format (json, text or html, titled ``args.title``)."""
     from perceptlab.analysis.report.text import to_text
 
@@ -249,7 +251,7 @@ def _formatted(result: dict, args) -> str:
     if fmt == "html":
         from perceptlab.analysis.report.html import to_html  # matplotlib: only for this format
 
-        return to_html(result, title=getattr(args, "title", None))
+        return to_html(result, frame, title=getattr(args, "title", None))
     return to_text(result)
 
 

@@ -91,9 +91,10 @@ def variables(design: Design, parts: list[Table]) -> list[dict]:
 
 
 def _scale_range(scale: LikertScale | SliderScale) -> dict:
+    low, high = scale.bounds
     if isinstance(scale, LikertScale):
-        return {"minValue": 1, "maxValue": scale.points, "unitText": f"{scale.points}-point"}
-    return {"minValue": scale.min, "maxValue": scale.max}
+        return {"minValue": low, "maxValue": high, "unitText": f"{scale.points}-point"}
+    return {"minValue": low, "maxValue": high}
 
 
 def description(slug: str, design: Design, parts: list[Table], version: int) -> dict:

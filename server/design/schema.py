@@ -90,6 +90,11 @@ class LikertScale(Strict):
         # An int, not 5.0: the page sends the point pressed; anything else is not a Likert answer.
         return isinstance(value, int) and not isinstance(value, bool) and 1 <= value <= self.points
 
+    @property
+    def bounds(self) -> tuple[int, int]:
+        """The lowest and highest answer."""
+        return 1, self.points
+
 
 class SliderScale(Strict):
     """A continuous rating moved with the mouse or the arrow keys and confirmed with Enter."""
@@ -110,6 +115,11 @@ class SliderScale(Strict):
 
     def accepts(self, value: float) -> bool:
         return self.min <= value <= self.max
+
+    @property
+    def bounds(self) -> tuple[int, int]:
+        """The lowest and highest answer."""
+        return self.min, self.max
 
 
 Scale = Annotated[LikertScale | SliderScale, Field(discriminator="type")]

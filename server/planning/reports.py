@@ -56,17 +56,47 @@ def analysed(report: Declared, progress: Callable[[str], None] | None = None) ->
     allow the analysis (the message says why)."""
     from perceptlab.analysis.report.result import analyze
 
-    frame = in_design_order(report.design, report.screened.data)
     result = analyze(
-        frame, **report.call, exclusions_report=report.screened.excluded, progress=progress
+        analysed_frame(report),
+        **report.call,
+        exclusions_report=report.screened.excluded,
+        progress=progress,
     )
     result["meta"]["preregistration"] = report.preregistration
     return result
 
 
-def html(report: Declared, stylesheet: str | None = None) -> str:
-    """The report as an HTML page titled with the design's title; `stylesheet`: the URL of
-    report.css, for a page served under a CSP without inline styles (see `to_html`)."""
+def analysed_frame(report: Declared):
+    """The kept responses, their factors' levels in the design's order."""
+    return in_design_order(report.design, report.screened.data)
+
+
+def scale_range(design: Design, dv: str) -> tuple[int, int] | None:
+    """The ends of the scale `dv` is rated on (the first scale's for `response`), for the
+    figures' axis; None for anything else (e.g. `rt_ms`)."""
+    if design.trial == "choice":
+        return None
+    named = {scale.name: scale for scale in design.scales or []}
+    if dv == "response":
+        return design.first_scale.bounds
+    return named[dv].bounds if dv in named else None
+
+
+def html(
+    report: Declared,
+    stylesheet: str | None = None,
+    progress: Callable[[str], None] | None = None,
+    title: str | None = None,
+) -> str:
+    """The report as an HTML page titled `title` (default: the design's title), its figures
+    on the scale's range with each participant's means; `stylesheet`: the URL of report.css,
+    for a page served under a CSP without inline styles (see `to_html`)."""
     from perceptlab.analysis.report.html import to_html
 
-    return to_html(analysed(report), title=report.design.title, stylesheet=stylesheet)
+    return to_html(
+        analysed(report, progress),
+        data=analysed_frame(report),
+        title=title or report.design.title,
+        stylesheet=stylesheet,
+        scale_range=scale_range(report.design, report.call.get("dv", "response")),
+    )

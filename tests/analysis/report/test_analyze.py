@@ -1,7 +1,6 @@
 """analyze()'s JSON contract, the text and HTML renderings and `perceptlab analyze`."""
 
 import argparse
-import base64
 import html
 import json
 import re
@@ -136,9 +135,7 @@ def test_html_report_is_self_contained(obk_result):
     page = to_html(obk_result)
     assert page.startswith("<!doctype html>")
     assert not re.search(r"(src|href)=\"(?!data:)", page)  # nothing fetched from outside
-    images = re.findall(r"data:image/png;base64,([A-Za-z0-9+/=]+)", page)
-    assert len(images) >= 5
-    assert base64.b64decode(images[0])[:8] == b"\x89PNG\r\n\x1a\n"
+    assert page.count("<svg") >= 5  # the figures, inline
     assert "F(1.60, 15.99) = 16.13, p &lt; .001, η²G = .22" in page
     assert "Holm-adjusted" in page  # the post-hoc note names the method used
     assert "Multivariate error model" in page  # and the error model

@@ -86,7 +86,7 @@ def test_progress_per_between_cell_exports_and_report_behind_the_token(admin_cli
     assert csv_text.splitlines()[0].startswith("experiment,version,participant")
     assert len(csv_text.splitlines()) == 1 + 3 * 20
     report = admin_client.get("/admin/e/demo/report")
-    assert report.status_code == 200 and "profile" in report.text and "<img" in report.text
+    assert report.status_code == 200 and "profile" in report.text and "<svg" in report.text
     # styled under the app's CSP (style-src 'self'): a linked sheet, nothing inline
     assert '<link rel="stylesheet" href="/admin/report.css">' in report.text
     assert "<style" not in report.text
