@@ -57,8 +57,11 @@ def quality(session: Session, served: Served, experiment_id: int) -> dict:
     return {
         "rt": {"bin_ms": RT_BIN_MS, "max_ms": RT_MAX_MS, "counts": counts},
         "clip_ms": round(statistics.median(lengths) * 1000) if lengths else None,
-        # population SD of each session's main ratings: 0 is the same answer every time
-        "spread": {str(p): round(statistics.pstdev(v), 3) for p, v in ratings.items()},
+        # population SD of each session's main ratings (of two or more, as the zero_variance
+        # rule judges them): 0 is the same answer every time
+        "spread": {
+            str(p): round(statistics.pstdev(v), 3) for p, v in ratings.items() if len(v) > 1
+        },
         "catch": {
             "trials": len(design.catch_trials),
             "failed": {str(p): n for p, n in failed.items()},

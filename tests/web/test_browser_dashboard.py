@@ -1,15 +1,22 @@
 """The dashboard in Chromium: its participant rows update by themselves as participants answer,
-its buttons pause recruiting; and in development the admin login outlives a restart."""
+its buttons pause recruiting; the overview and a study's pictures from 20 simulated participants,
+each with its text equivalent, without an axe-core violation, a decision confirmed and counted at
+once; and in development the admin login outlives a restart."""
 
 from __future__ import annotations
 
+import asyncio
 import os
+import re
 import uuid
+from concurrent.futures import ThreadPoolExecutor
 
 import httpx
 import pytest
+from helpers.browser import check_screen, shots
 from helpers.servers import LiveServer
 from perceptlab.server.participation.installation import development_admin_token
+from perceptlab.server.planning.bots import simulate
 from perceptlab.server.store.db import make_engine, make_sessionmaker
 
 TOKEN = "t0ken-for-the-browser-dashboard"
@@ -124,3 +131,102 @@ def test_the_development_admin_login_outlives_a_restart(sqlite_url, experiments_
         assert again.status_code == 200 and "Experiments" in again.text
     finally:
         live.stop()
+
+
+def straight_liner(base: str, slug: str, value: int, answers: int | None = None) -> None:
+    """A session that gives `value` on every trial (a catch trial too), quickly; it completes
+    unless it stops after `answers` answers."""
+    state = httpx.post(f"{base}/api/e/{slug}/participants", json={"client_id": uuid.uuid4().hex})
+    state = state.json()
+    for trial in state["trials"][:answers]:
+        body = {
+            "trial_index": trial["index"],
+            "value": value,
+            "rt_ms": 150,
+            "plays": 1,
+            "idempotency_key": uuid.uuid4().hex,
+            "rating_enabled_at": PLAYED,
+        }
+        assert httpx.post(f"{base}/api/participants/{state['token']}/responses", json=body)
+    if answers is None:
+        assert httpx.post(f"{base}/api/participants/{state['token']}/complete").is_success
+
+
+def bots(base: str, folder, slug: str, participants: int, seed: int) -> dict:
+    """`simulate`'s run in a thread of its own (Playwright's loop holds this one); with the
+    design's file the bots know its clips, so they answer a catch trial as instructed."""
+    with ThreadPoolExecutor(1) as pool:
+        run = simulate(
+            base,
+            slug,
+            participants=participants,
+            concurrency=4,
+            seed=seed,
+            design_file=folder / f"{slug}.yaml",
+        )
+        return pool.submit(asyncio.run, run).result()
+
+
+PICTURES = ["progress", "cells", "dropout", "rt", "spread", "catch", "held"]
+
+
+def test_the_overview_and_a_studys_pictures_from_twenty_bots(
+    page, server, experiments_dir, tmp_path
+):
+    """20 simulated participants and a straight-liner: the overview's line, every picture with
+    its text equivalent, no axe-core violation, and a decision confirmed and counted at once."""
+    base = server.url
+    summary = bots(base, experiments_dir, "quality-test", 20, seed=7)
+    assert summary["completed"] == 20, summary
+    assert bots(base, experiments_dir, "assign-test", 5, seed=3)["completed"] == 5
+    straight_liner(base, "quality-test", 7)  # misses the catch trial (its answer is 1)
+    straight_liner(base, "quality-test", 1, answers=1)  # still in progress
+    page.set_viewport_size({"width": 1280, "height": 800})
+    log_in(page, base, TOKEN)
+    overview = page.locator("#overview-quality-test")
+    overview.locator('[data-name="bar"] svg.meter').wait_for(timeout=10_000)  # drawn by the page
+    assert overview.locator('[data-name="bar"]').inner_text().startswith("21/")
+    assert overview.locator('[data-name="last"]').inner_text().startswith("20")  # ISO, UTC
+    cells = page.locator('#overview-assign-test [data-name="cells"]').inner_text()
+    assert "character=SD" in cells and "/20" in cells  # each cell against its quota of 20
+    folder = shots(tmp_path)
+    page.screenshot(path=str(folder / "dashboard-overview.png"))
+    check_screen(page, "dashboard overview")
+
+    section = page.locator("#experiment-quality-test")
+    drawn = section.locator('[data-name="pictures"]')
+    for name in PICTURES:
+        picture = drawn.locator(f'[data-picture="{name}"]')
+        assert picture.locator("figcaption").inner_text()
+        assert picture.locator(".summary").inner_text()  # the text equivalent, read by all
+        assert picture.locator("table.visually-hidden caption").count() == 1
+    assert drawn.locator("svg.chart[aria-hidden=true]").count() == len(PICTURES)
+    spread = drawn.locator('[data-picture="spread"] .summary').inner_text()
+    assert "1 session of 21 gave the same rating on every trial" in spread, spread
+    caught = drawn.locator('[data-picture="catch"] .summary').inner_text()
+    # (of 22 if the one in progress was shown the catch trial first, and answered it right)
+    assert re.match(r"1 session of 2[12] failed at least one of 1 catch trial", caught), caught
+    assert "21 of" in drawn.locator('[data-picture="progress"] .summary').inner_text()
+    # The table's times are written as the "updated" time is: ISO, UTC, to the second.
+    started = section.locator('[data-rows="participants"] tr.participant td:nth-child(5)').first
+    assert re.fullmatch(r"\d{4}-\d\d-\d\d \d\d:\d\d:\d\d", started.inner_text())
+    assert re.fullmatch(
+        r"updated \d{4}-\d\d-\d\d \d\d:\d\d:\d\d UTC",
+        section.locator('[data-name="updated"]').inner_text(),
+    )
+    section.screenshot(path=str(folder / "dashboard-study.png"))
+    check_screen(page, "a study's dashboard")
+
+    # A decision: confirmed beside its form, and the count above the table at once.
+    excluded = section.locator('.counts [data-count="excluded"]')
+    before = int(excluded.inner_text())
+    kept = section.locator('[data-rows="participants"] tr.participant:not(.excluded)').first
+    number = kept.get_attribute("data-participant")
+    form = section.locator("form.decision")
+    form.locator("input[name=participant]").fill(number)
+    form.locator("input[name=reason]").fill("answers before the clip could be seen")
+    form.locator("button[type=submit]").click()
+    status = form.locator('[role="status"]')
+    status.filter(has_text=f"Saved: participant {number} excluded.").wait_for(timeout=5_000)
+    assert int(excluded.inner_text()) == before + 1
+    check_screen(page, "a study's dashboard after a decision")

@@ -1,66 +1,35 @@
-// The dashboard's live participant tables. Each experiment polls its rows every POLL_MS
+// The dashboard's live page. Each experiment polls its rows every POLL_MS
 // (GET /admin/e/{slug}/participants?since=STAMP): a plain request any proxy passes and any
 // instance on the database answers alike; while nothing changed the answer is the stamp alone.
-// The dashboard's forms (recruiting, decisions, reload) are sent from here with the page's CSRF
-// token, and the tables refresh at once; without this script they post as plain forms.
+// From each reply it redraws the study's table, the counts above it, its pictures and its line
+// in the overview, so they all say the same. The dashboard's forms (recruiting, decisions,
+// reload) are sent from here with the page's CSRF token, a decision is confirmed beside its form
+// and the study refreshes at once; without this script they post as plain forms.
+import { counts } from "./dashboard/counts.js";
+import { figure } from "./dashboard/figure.js";
+import { when } from "./dashboard/format.js";
+import { renderOverview } from "./dashboard/overview.js";
+import { pictures } from "./dashboard/pictures.js";
+import { rowOf } from "./dashboard/roster.js";
+import { escape } from "./dashboard/svg.js";
+
 const POLL_MS = 2000;
 const csrf = document.querySelector("main").dataset.csrf;
 
-function cell(text, className = "") {
-  const td = document.createElement("td");
-  td.textContent = text ?? "";
-  if (className) td.className = className;
-  return td;
-}
-
-function clock(iso) {
-  return iso ? iso.slice(11, 19) : "";
-}
-
-function ago(iso) {
-  if (!iso) return "never";
-  const seconds = Math.max(0, Math.round((Date.now() - Date.parse(iso)) / 1000));
-  if (seconds < 90) return `${seconds} s ago`;
-  if (seconds < 5400) return `${Math.round(seconds / 60)} min ago`;
-  return `${Math.round(seconds / 3600)} h ago`;
-}
-
-function analysis(row) {
-  const decided = row.decision ? ` (${row.decision}d: ${row.decision_reason})` : "";
-  const reason = row.exclusion_reason;
-  if (row.excluded) return reason.startsWith("excluded") ? reason : `excluded: ${reason}`;
-  return `kept${decided}`;
-}
-
-const held = (row) => Boolean(row.held) && row.decision !== "include";
-
-function rowOf(row) {
-  const tr = document.createElement("tr");
-  tr.dataset.participant = row.participant;
-  tr.className = `participant status-${row.status}${row.excluded ? " excluded" : ""}`;
-  const between =
-    Object.entries(row.between)
-      .map(([k, v]) => `${k}=${v}`)
-      .join(", ") || "all";
-  const others = Object.entries(row.panel)
-    .map(([k, v]) => `${k}=${v}`)
-    .join(" ");
-  tr.append(
-    cell(row.participant),
-    cell(row.version),
-    cell(between),
-    cell([row.panel_id, others].filter(Boolean).join(" ")),
-    cell(clock(row.started_at)),
-    cell(ago(row.last_seen_at), "last-seen"),
-    cell(`${row.answered}/${row.trials}`, "progress"),
-    cell(row.status.replace("_", " "), "state"),
-    cell(clock(row.completed_at), "completed"),
-    cell(clock(row.withdrawn_at)),
-    cell(analysis(row), "analysis"),
-    // A code the design's quality rules held back was not shown: say why instead.
-    cell(held(row) ? `held back: ${row.held}` : row.completion_code, "completion-code"),
-  );
-  return tr;
+function renderCounts(section, rows) {
+  const figures = counts(rows);
+  for (const [name, value] of Object.entries(figures)) {
+    for (const slot of section.querySelectorAll(`[data-count="${name}"]`)) {
+      slot.textContent = value;
+    }
+  }
+  const list = section.querySelector('[data-name="excluded-list"]');
+  if (list) {
+    const excluded = rows.filter((row) => row.excluded && !row.pilot);
+    list.innerHTML = excluded
+      .map((row) => `<li>participant ${row.participant}: ${escape(row.exclusion_reason)}</li>`)
+      .join("");
+  }
 }
 
 function render(section, reply) {
@@ -69,6 +38,11 @@ function render(section, reply) {
     const rows = reply.rows.filter((row) => row.pilot === (kind === "pilots"));
     body.replaceChildren(...rows.map(rowOf));
   }
+  renderCounts(section, reply.rows);
+  const drawn = section.querySelector('[data-name="pictures"]');
+  if (drawn && reply.quality) drawn.innerHTML = pictures(reply).map(figure).join("");
+  if (reply.quality)
+    renderOverview(document.getElementById(`overview-${section.dataset.slug}`), reply);
   const state = section.querySelector('[data-name="recruiting"]');
   state.textContent = reply.recruiting;
   state.className = `recruiting recruiting-${reply.recruiting}`;
@@ -92,35 +66,47 @@ async function poll(section) {
       const data = await reply.json();
       if (!data.unchanged) render(section, data);
       section.dataset.stamp = data.stamp;
-      updated.textContent = `updated ${new Date().toLocaleTimeString()}`;
+      updated.textContent = `updated ${when(new Date().toISOString())} UTC`;
     }
   } catch {
     // the server is away for a moment: the next poll tries again
   }
 }
 
+function saved(form, fields) {
+  if (!form.classList.contains("decision")) return "";
+  const verdict = fields.get("decision");
+  const who = `participant ${fields.get("participant")}`;
+  return verdict === "clear"
+    ? `Saved: the rules decide on ${who} again.`
+    : `Saved: ${who} ${verdict}d.`;
+}
+
 async function send(form, submitter) {
   const fields = new URLSearchParams(new FormData(form, submitter));
   const url = form.getAttribute("action"); // form.action is the control named "action", if any
+  const note = form.querySelector('[role="status"]') ?? form.querySelector(".hint");
   const reply = await fetch(url, {
     method: "POST",
     headers: { Accept: "application/json", "X-CSRF-Token": csrf },
     body: fields,
-  });
-  const note = form.querySelector(".hint");
-  if (!reply.ok) {
-    const body = await reply.json().catch(() => ({}));
-    const message = body.detail?.[0]?.msg ?? `refused (${reply.status})`;
-    if (note) note.textContent = message;
+  }).catch(() => null);
+  if (!reply?.ok) {
+    const body = reply ? await reply.json().catch(() => ({})) : {};
+    const message = reply
+      ? (body.detail?.[0]?.msg ?? `refused (${reply.status})`)
+      : "the server did not answer: nothing was saved, try again";
+    if (note) note.textContent = `Not saved: ${message}`;
     return;
   }
-  if (form.classList.contains("decision")) form.reset();
   if (url.endsWith("/reload")) return window.location.reload();
   const section = form.closest("section");
   if (section) {
     delete section.dataset.stamp;
     await poll(section);
   }
+  if (note && form.classList.contains("decision")) note.textContent = saved(form, fields);
+  if (form.classList.contains("decision")) form.reset();
 }
 
 for (const form of document.querySelectorAll("form.action")) {

@@ -81,7 +81,9 @@ def test_progress_per_between_cell_exports_and_report_behind_the_token(admin_cli
     take_part(admin_client, "demo", answers=False)
     demo = admin_client.get("/admin/e/demo").json()
     assert [entry["reason"] for entry in demo["excluded"]] == ["session not completed"]
-    assert "1 excluded from the analysis" in admin_client.get("/admin").text
+    assert '<span data-count="excluded">1</span> excluded from the analysis' in (
+        admin_client.get("/admin").text
+    )
     csv_text = admin_client.get("/admin/e/demo/export.csv").text
     assert csv_text.splitlines()[0].startswith("experiment,version,participant")
     assert len(csv_text.splitlines()) == 1 + 3 * 20

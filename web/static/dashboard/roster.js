@@ -1,0 +1,43 @@
+// A study's participant table: one row per session, as the roster's reply gives them.
+
+import { isHeld } from "./counts.js";
+import { ago, cellName, when } from "./format.js";
+
+function cell(text, className = "") {
+  const td = document.createElement("td");
+  td.textContent = text ?? "";
+  if (className) td.className = className;
+  return td;
+}
+
+export function analysis(row) {
+  const decided = row.decision ? ` (${row.decision}d: ${row.decision_reason})` : "";
+  const reason = row.exclusion_reason;
+  if (row.excluded) return reason.startsWith("excluded") ? reason : `excluded: ${reason}`;
+  return `kept${decided}`;
+}
+
+export function rowOf(row) {
+  const tr = document.createElement("tr");
+  tr.dataset.participant = row.participant;
+  tr.className = `participant status-${row.status}${row.excluded ? " excluded" : ""}`;
+  const others = Object.entries(row.panel)
+    .map(([k, v]) => `${k}=${v}`)
+    .join(" ");
+  tr.append(
+    cell(row.participant),
+    cell(row.version),
+    cell(cellName(row.between)),
+    cell([row.panel_id, others].filter(Boolean).join(" ")),
+    cell(when(row.started_at), "time"),
+    cell(ago(row.last_seen_at), "last-seen"),
+    cell(`${row.answered}/${row.trials}`, "progress"),
+    cell(row.status.replace("_", " "), "state"),
+    cell(when(row.completed_at), "completed time"),
+    cell(when(row.withdrawn_at), "time"),
+    cell(analysis(row), "analysis"),
+    // A code the design's quality rules held back was not shown: say why instead.
+    cell(isHeld(row) ? `held back: ${row.held}` : row.completion_code, "completion-code"),
+  );
+  return tr;
+}
