@@ -233,3 +233,63 @@ def means_plot(
 
 def _esc(text: str) -> str:
     return str(markupsafe.escape(text))
+
+
+def ratings_plot(
+    by_condition: dict[str, list[float]],
+    dv: str,
+    scale_range: tuple[float, float] | None = None,
+    title: str = "ratings by condition",
+) -> markupsafe.Markup:
+    """One participant's ratings: each trial's a dot in its condition's column, their mean a
+    bar across it; the y axis the scale's range where given. Inline SVG, described in words."""
+    conditions = list(by_condition)
+    values = [v for vs in by_condition.values() for v in vs]
+    ticks = axis(values, scale_range)
+    lo, hi = ticks[0], ticks[-1]
+    plot_w, plot_h = WIDTH - LEFT - RIGHT, HEIGHT - TOP - BOTTOM
+    slot = plot_w / max(1, len(conditions))
+
+    def y_of(value: float) -> float:
+        return TOP + plot_h * (hi - min(hi, max(lo, value))) / (hi - lo)
+
+    parts = [f'<g class="y-axis" fill="{INK}" font-size="12" text-anchor="end">']
+    for t in ticks:
+        parts.append(
+            f'<line x1="{LEFT}" x2="{WIDTH - RIGHT}" y1="{y_of(t):.1f}" y2="{y_of(t):.1f}" '
+            f'stroke="#e4e4e4"/><text x="{LEFT - 6}" y="{y_of(t) + 4:.1f}">{_tick(t)}</text>'
+        )
+    parts.append(f'</g><g class="x-axis" fill="{INK}" font-size="11" text-anchor="middle">')
+    described = []
+    for c, name in enumerate(conditions):
+        parts.append(
+            f'<text x="{LEFT + slot * (c + 0.5):.1f}" y="{TOP + plot_h + 18}">{_esc(name)}</text>'
+        )
+    parts.append(
+        f'</g><text transform="rotate(-90)" x="{-(TOP + plot_h / 2):.1f}" y="14" font-size="12" '
+        f'text-anchor="middle" fill="{MUTED}">{_esc(dv)}</text>'
+        f'<line x1="{LEFT}" x2="{LEFT}" y1="{TOP}" y2="{TOP + plot_h}" stroke="{MUTED}"/>'
+        f'<g class="trials" fill="{COLOURS[0]}" fill-opacity="0.55">'
+    )
+    for c, name in enumerate(conditions):
+        centre, ratings = LEFT + slot * (c + 0.5), by_condition[name]
+        for i, value in enumerate(ratings):
+            jitter = (((i * 0.618034) % 1) - 0.5) * min(slot / 3, 24.0)
+            parts.append(f'<circle cx="{centre + jitter:.1f}" cy="{y_of(value):.1f}" r="3.5"/>')
+        mean = sum(ratings) / len(ratings)
+        parts.append(
+            f'<line class="mean" x1="{centre - 16:.1f}" x2="{centre + 16:.1f}" '
+            f'y1="{y_of(mean):.1f}" y2="{y_of(mean):.1f}" stroke="{INK}" stroke-width="2.5"/>'
+        )
+        shown = ", ".join(f"{v:g}" for v in ratings)
+        described.append(f"{name}: mean {fmt_num(mean)} of {len(ratings)} ({shown})")
+    parts.append("</g>")
+    desc = f"Each trial's rating, and the mean per condition; axis {_tick(lo)} to {_tick(hi)}. "
+    svg = (
+        f'<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 {WIDTH} {HEIGHT}" '
+        f'width="{WIDTH}" height="{HEIGHT}" role="img" aria-labelledby="ratings-title '
+        f'ratings-desc" data-range="{_tick(lo)} {_tick(hi)}"><title id="ratings-title">'
+        f'{_esc(title)}</title><desc id="ratings-desc">{_esc(desc + "; ".join(described))}.'
+        f"</desc>{''.join(parts)}</svg>"
+    )
+    return markupsafe.Markup(svg)

@@ -55,7 +55,7 @@ def completion_codes(session: Session, slug: str) -> tuple[list[str], list[dict]
             designs[version.id] = Design.model_validate(version.design)
         design = designs[version.id]
         id_param = panel_params(design)[0]
-        flags = _flags(participant)
+        flags = session_flags(participant)
         verdict = held.get(participant.id)
         withheld = verdict is not None and not verdict.approved
         if verdict is not None:
@@ -78,7 +78,8 @@ def completion_codes(session: Session, slug: str) -> tuple[list[str], list[dict]
     return [*COLUMNS, *extra], rows
 
 
-def _flags(participant: Participant) -> list[str]:
+def session_flags(participant: Participant) -> list[str]:
+    """A bot's session, one faster than its clips play, one in a browser seen under another id."""
     flags = ["simulated"] if participant.simulated else []
     if too_fast(participant):
         flags.append("faster than its clips play")

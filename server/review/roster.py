@@ -145,6 +145,8 @@ def rows(session: Session, registry: Registry, slug: str, experiment_id: int) ->
                 "decision_reason": decision.reason if decision else "",
                 "completion_code": participant.completion_code if done else None,
                 "held": participant.held_reason or "",
+                # the participant's own page: ratings by condition, rt, flags
+                "participant_url": f"/admin/e/{slug}/participants/{participant.id}",
             }
         )
     return table

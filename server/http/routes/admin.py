@@ -187,6 +187,28 @@ async def participants(
     return await db.run(roster, registry, served.design.slug, since)
 
 
+@router.get("/e/{slug}/participants/{number}", response_class=HTMLResponse, dependencies=[Admin])
+async def participant_page(
+    request: Request, served: ServedDep, db: DbDep, number: int
+) -> HTMLResponse:
+    """One participant's ratings by condition, response times and flags (`participant_view.py`)."""
+    from perceptlab.analysis.report.plots import ratings_plot
+    from perceptlab.server.planning.reports import scale_range
+    from perceptlab.server.review.participant_view import participant_view
+
+    slug = served.design.slug
+    try:
+        view = await db.run(participant_view, slug, number)
+    except ValueError as error:
+        raise Refusal("not_found", "participant", str(error).partition(": ")[2]) from None
+    bounds = scale_range(view.design, "response")
+    plot = ratings_plot(view.by_condition, "answer", bounds) if view.by_condition else None
+    context = {"view": view, "plot": plot, "scale_range": bounds, "slug": slug}
+    return templates.TemplateResponse(
+        request, "admin_participant.html", {**context, "title": served.design.title}
+    )
+
+
 @router.post("/e/{slug}/decisions", dependencies=[AdminAction])
 async def decision(request: Request, served: ServedDep, db: DbDep) -> Response:
     """Include or exclude a participant (`participant`, `decision`, `reason`), or `clear`."""
