@@ -39,7 +39,8 @@ def screened_data(session: Session, slug: str, *, include_pilot: bool = False) -
     # Each participant's catch trials are those of the version they ran: a catch trial removed
     # (or changed) later still judges the sessions that saw it.
     answers = catch_answers(session, slug)
-    excluded, devices = [], {}
+    excluded: list[dict] = []
+    devices: dict[str, int] = {}
     for number in sorted(people):
         reasons = _reasons(people[number], by_participant.get(number, []), rules, answers, devices)
         decision = decisions.get(number)
