@@ -10,6 +10,17 @@ function cell(text, className = "") {
   return td;
 }
 
+// The number links to the participant's own page (ratings by condition, rt, flags).
+function numberCell(row) {
+  if (!row.participant_url) return cell(row.participant);
+  const td = cell("");
+  const link = document.createElement("a");
+  link.href = row.participant_url;
+  link.textContent = row.participant;
+  td.append(link);
+  return td;
+}
+
 export function analysis(row) {
   const decided = row.decision ? ` (${row.decision}d: ${row.decision_reason})` : "";
   const reason = row.exclusion_reason;
@@ -25,7 +36,7 @@ export function rowOf(row) {
     .map(([k, v]) => `${k}=${v}`)
     .join(" ");
   tr.append(
-    cell(row.participant),
+    numberCell(row),
     cell(row.version),
     cell(cellName(row.between)),
     cell([row.panel_id, others].filter(Boolean).join(" ")),
