@@ -21,6 +21,18 @@ function numberCell(row) {
   return td;
 }
 
+// A time breaks between its date and its clock, never inside the date.
+function time(iso, className = "") {
+  const td = cell("", `time ${className}`.trim());
+  const [date, clock] = when(iso).split(" ");
+  if (!iso) return td;
+  const day = document.createElement("span");
+  day.className = "date";
+  day.textContent = date;
+  td.append(day, ` ${clock}`);
+  return td;
+}
+
 export function analysis(row) {
   const decided = row.decision ? ` (${row.decision}d: ${row.decision_reason})` : "";
   const reason = row.exclusion_reason;
@@ -40,12 +52,12 @@ export function rowOf(row) {
     cell(row.version),
     cell(cellName(row.between)),
     cell([row.panel_id, others].filter(Boolean).join(" ")),
-    cell(when(row.started_at), "time"),
+    time(row.started_at),
     cell(ago(row.last_seen_at), "last-seen"),
     cell(`${row.answered}/${row.trials}`, "progress"),
     cell(row.status.replace("_", " "), "state"),
-    cell(when(row.completed_at), "completed time"),
-    cell(when(row.withdrawn_at), "time"),
+    time(row.completed_at, "completed"),
+    time(row.withdrawn_at),
     cell(analysis(row), "analysis"),
     // A code the design's quality rules held back was not shown: say why instead.
     cell(isHeld(row) ? `held back: ${row.held}` : row.completion_code, "completion-code"),
