@@ -239,15 +239,18 @@ def ratings_plot(
     by_condition: dict[str, list[float]],
     dv: str,
     scale_range: tuple[float, float] | None = None,
+    x_title: str = "condition",
     title: str = "ratings by condition",
 ) -> markupsafe.Markup:
     """One participant's ratings: each trial's a dot in its condition's column, their mean a
-    bar across it; the y axis the scale's range where given. Inline SVG, described in words."""
+    bar across it; the y axis the scale's range where given. Inline SVG, described in words;
+    wider with more conditions, so that their names stay apart."""
     conditions = list(by_condition)
+    width = max(WIDTH, LEFT + RIGHT + 84 * len(conditions))
     values = [v for vs in by_condition.values() for v in vs]
     ticks = axis(values, scale_range)
     lo, hi = ticks[0], ticks[-1]
-    plot_w, plot_h = WIDTH - LEFT - RIGHT, HEIGHT - TOP - BOTTOM
+    plot_w, plot_h = width - LEFT - RIGHT, HEIGHT - TOP - BOTTOM
     slot = plot_w / max(1, len(conditions))
 
     def y_of(value: float) -> float:
@@ -256,7 +259,7 @@ def ratings_plot(
     parts = [f'<g class="y-axis" fill="{INK}" font-size="12" text-anchor="end">']
     for t in ticks:
         parts.append(
-            f'<line x1="{LEFT}" x2="{WIDTH - RIGHT}" y1="{y_of(t):.1f}" y2="{y_of(t):.1f}" '
+            f'<line x1="{LEFT}" x2="{width - RIGHT}" y1="{y_of(t):.1f}" y2="{y_of(t):.1f}" '
             f'stroke="#e4e4e4"/><text x="{LEFT - 6}" y="{y_of(t) + 4:.1f}">{_tick(t)}</text>'
         )
     parts.append(f'</g><g class="x-axis" fill="{INK}" font-size="11" text-anchor="middle">')
@@ -266,6 +269,7 @@ def ratings_plot(
             f'<text x="{LEFT + slot * (c + 0.5):.1f}" y="{TOP + plot_h + 18}">{_esc(name)}</text>'
         )
     parts.append(
+        f'<text x="{LEFT + plot_w / 2:.1f}" y="{HEIGHT - 6}" fill="{MUTED}">{_esc(x_title)}</text>'
         f'</g><text transform="rotate(-90)" x="{-(TOP + plot_h / 2):.1f}" y="14" font-size="12" '
         f'text-anchor="middle" fill="{MUTED}">{_esc(dv)}</text>'
         f'<line x1="{LEFT}" x2="{LEFT}" y1="{TOP}" y2="{TOP + plot_h}" stroke="{MUTED}"/>'
@@ -286,8 +290,8 @@ def ratings_plot(
     parts.append("</g>")
     desc = f"Each trial's rating, and the mean per condition; axis {_tick(lo)} to {_tick(hi)}. "
     svg = (
-        f'<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 {WIDTH} {HEIGHT}" '
-        f'width="{WIDTH}" height="{HEIGHT}" role="img" aria-labelledby="ratings-title '
+        f'<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 {width} {HEIGHT}" '
+        f'width="{width}" height="{HEIGHT}" role="img" aria-labelledby="ratings-title '
         f'ratings-desc" data-range="{_tick(lo)} {_tick(hi)}"><title id="ratings-title">'
         f'{_esc(title)}</title><desc id="ratings-desc">{_esc(desc + "; ".join(described))}.'
         f"</desc>{''.join(parts)}</svg>"

@@ -13,6 +13,7 @@ from __future__ import annotations
 import statistics
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
+from itertools import product
 
 from perceptlab.server.data.codes import session_flags
 from perceptlab.server.design.schema import Design
@@ -39,6 +40,7 @@ class ParticipantView:
     facts: list[tuple[str, str]]  # (what, value), in the page's order
     flags: list[str]
     trials: list[dict]  # each answered trial: index, stimulus, condition, kind, rating, rt_ms
+    condition: str  # what a condition is made of: the within factors' names
     by_condition: dict[str, list[float]] = field(default_factory=dict)  # main trials' ratings
 
 
@@ -68,9 +70,15 @@ def participant_view(session: Session, slug: str, number: int) -> ParticipantVie
     ).all()
     within = [factor.name for factor in design.within]
     trials: list[dict] = []
-    by_condition: dict[str, list[float]] = {}
+    # the conditions in the design's order (the first factor's levels varying slowest)
+    by_condition: dict[str, list[float]] = {
+        ", ".join(combination) or "all": []
+        for combination in product(*(factor.levels for factor in design.within))
+    }
     for trial, response in answered:
-        condition = ", ".join(f"{f}={trial.levels.get(f)}" for f in within) or "all"
+        levels = [trial.levels.get(f) for f in within]
+        named = all(level is not None for level in levels)  # a practice clip may have none
+        condition = (", ".join(str(level) for level in levels) or "all") if named else "–"
         kind = "practice" if trial.practice else "catch" if trial.catch else "main"
         trials.append(
             {
@@ -84,12 +92,14 @@ def participant_view(session: Session, slug: str, number: int) -> ParticipantVie
         )
         if kind == "main":
             by_condition.setdefault(condition, []).append(response.value)
+    by_condition = {name: values for name, values in by_condition.items() if values}
     return ParticipantView(
         number,
         design,
         _facts(session, participant, version, design, trials),
         _flags(session, slug, participant),
         trials,
+        ", ".join(within) or "condition",
         by_condition,
     )
 

@@ -202,7 +202,11 @@ async def participant_page(
     except ValueError as error:
         raise Refusal("not_found", "participant", str(error).partition(": ")[2]) from None
     bounds = scale_range(view.design, "response")
-    plot = ratings_plot(view.by_condition, "answer", bounds) if view.by_condition else None
+    plot = (
+        ratings_plot(view.by_condition, "answer", bounds, view.condition)
+        if view.by_condition
+        else None
+    )
     context = {"view": view, "plot": plot, "scale_range": bounds, "slug": slug}
     return templates.TemplateResponse(
         request, "admin_participant.html", {**context, "title": served.design.title}
