@@ -182,6 +182,8 @@ def test_the_overview_and_a_studys_pictures_from_twenty_bots(
     straight_liner(base, "quality-test", 7)  # misses the catch trial (its answer is 1)
     straight_liner(base, "quality-test", 1, answers=1)  # still in progress
     page.set_viewport_size({"width": 1280, "height": 800})
+    page.goto(f"{base}/admin/login")
+    check_screen(page, "dashboard login")
     log_in(page, base, TOKEN)
     overview = page.locator("#overview-quality-test")
     overview.locator('[data-name="bar"] svg.meter').wait_for(timeout=10_000)  # drawn by the page
@@ -228,5 +230,13 @@ def test_the_overview_and_a_studys_pictures_from_twenty_bots(
     form.locator("button[type=submit]").click()
     status = form.locator('[role="status"]')
     status.filter(has_text=f"Saved: participant {number} excluded.").wait_for(timeout=5_000)
+    assert int(excluded.inner_text()) == before + 1
+    assert section.locator(f'tr[data-participant="{number}"].excluded').count() == 1
+    # A participant the study does not have: refused, said so, nothing counted.
+    form.locator("input[name=participant]").fill("999")
+    form.locator("input[name=reason]").fill("no such session")
+    form.locator("button[type=submit]").click()
+    status.filter(has_text="Not saved: ").wait_for(timeout=5_000)
+    assert "no participant 999" in status.inner_text()
     assert int(excluded.inner_text()) == before + 1
     check_screen(page, "a study's dashboard after a decision")
