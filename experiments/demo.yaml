@@ -9,16 +9,13 @@ consent: |
   natural each blink looks. It takes about three minutes. Your ratings are stored with a random
   id; nothing else about you is recorded.
 
-  Press **Enter** (or click the button) if you agree to take part.
+  If you agree to take part, choose **I agree** below.
 instructions: |
-  Each trial shows one short clip of a blink.
-
-  1. Press **Space** (or click the clip) to play it. You can play each clip once.
-  2. When it has ended, rate how natural the blink looked, from **1** (very unnatural) to
-     **7** (very natural), by pressing a digit key or clicking a number.
+  Each trial shows one short clip of a blink. Play it (you can play each clip once); when it has
+  ended, rate how natural the blink looked, from **1** (very unnatural) to **7** (very natural).
+  The line below says how, on this device.
 
   The first two trials are practice.
-end_message: Thank you! Your ratings are stored.
 completion_code: DEMO2026
 scale:
   type: likert

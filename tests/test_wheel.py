@@ -88,6 +88,7 @@ def test_the_wheel_holds_one_top_level_package_and_its_data(wheel) -> None:
         "perceptlab/web/static/main.js",
         "perceptlab/web/static/session.js",
         "perceptlab/web/static/style.css",
+        "perceptlab/web/static/favicon.svg",
         "perceptlab/stimuli/data/eyelid_synthetic.csv.gz",
         "perceptlab/migrations/env.py",
         "perceptlab/migrations/script.py.mako",

@@ -108,7 +108,7 @@ def page_config(design: Design, version: int) -> PageConfig:
             consent_html=render_markdown(design.consent) if design.consent.strip() else "",
             instructions_html=render_markdown(design.instructions),
             keys_html=_keys_html(design, texts),
-            end_html=render_markdown(_end_message(design, texts)),
+            end_html=render_markdown(_end_message(design)),
         ),
         withdrawal=design.withdrawal,
         no_consent_code=design.no_consent_code,
@@ -121,10 +121,11 @@ def page_config(design: Design, version: int) -> PageConfig:
     )
 
 
-def _end_message(design: Design, t: Texts) -> str:
-    """The design's end message, or the catalog's thanks in its language when it gave none."""
+def _end_message(design: Design) -> str:
+    """The design's end message, or nothing when it gave none: the end screen's own heading
+    thanks the participant and its last line says the answers are stored, once each."""
     given = design.end_message != Design.model_fields["end_message"].default
-    return design.end_message if given else t("end.default")
+    return design.end_message if given else ""
 
 
 def _keys_html(design: Design, t: Texts) -> Markup:

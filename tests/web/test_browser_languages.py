@@ -53,8 +53,8 @@ def test_a_whole_session_in_german(page, live_server):
         page.keyboard.press(str(value))
     wait_screen(page, "done")
     end = page.inner_text("#screen-end")
-    assert "Ihr Abschlusscode:" in end and "Vielen Dank für Ihre Teilnahme." in end
-    assert "Sie können dieses Fenster jetzt schließen." in end
+    assert "Ihr Abschlusscode:" in end and end.count("Vielen Dank für Ihre Teilnahme") == 1
+    assert end.count("gespeichert") == 1 and "Sie können dieses Fenster jetzt schließen." in end
     no_english(end)
     rows = list(csv.DictReader(io.StringIO(live_server.cli("export", "people-de").stdout)))
     assert [int(float(row["response"])) for row in rows] == pressed

@@ -14,6 +14,9 @@ export function createScreens(document, session) {
       section.hidden = section.id !== `screen-${screen}`;
     }
     $("withdraw-bar").hidden = !(session.state && !session.stopped && WITHDRAWABLE.has(screen));
+    // A new screen starts at its top (its heading, a trial's counter), not where the last one
+    // was scrolled to.
+    if (document.body.dataset.screen !== screen) document.defaultView?.scrollTo?.(0, 0);
     const primary = document.querySelector(`#screen-${screen} button.primary`);
     if (primary) primary.focus();
     document.body.dataset.screen = screen;

@@ -13,6 +13,8 @@ import { finish, runTrialAt, settle } from "./timeline.js";
 
 export async function start(session) {
   const { config, panel, screens } = session;
+  // The stylesheet words the page for the device (no key hints on a touch screen).
+  session.document.body.dataset.device = deviceClass(session.window);
   if (config.preview && panel[config.preview.param] === config.preview.value) {
     return screens.show("preview"); // the panel's task is not accepted yet: describe it, start nothing
   }

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from importlib.resources import files
 from typing import Annotated
 
 from fastapi import APIRouter, Request
@@ -25,6 +26,16 @@ from sqlalchemy.exc import TimeoutError as PoolTimeout
 __all__ = ["router", "templates"]
 router = APIRouter()
 Slug = Annotated[str, PathParam(max_length=64)]
+
+
+# The page's icon, an SVG (base.html links it); served at the address browsers and other
+# clients ask for by themselves too, so no page's visit logs a 404.
+FAVICON = files("perceptlab.web").joinpath("static", "favicon.svg").read_bytes()
+
+
+@router.get("/favicon.ico", include_in_schema=False)
+def favicon() -> Response:
+    return Response(FAVICON, media_type="image/svg+xml", headers={"Cache-Control": "max-age=86400"})
 
 
 @router.get("/", response_class=HTMLResponse, include_in_schema=False)

@@ -9,6 +9,16 @@ export const deviceClass = (window = globalThis.window) =>
 
 export const isTouch = (window = globalThis.window) => deviceClass(window) === "touch";
 
+// `button` reads `text` and, after it, the key that presses it ("(Enter)"); the stylesheet hides
+// that hint on a touch device (body[data-device], which `start` sets from `deviceClass`), as the
+// page's own buttons do (experiment.html).
+export function labelWithKey(button, text, key = "Enter") {
+  const hint = button.ownerDocument.createElement("span");
+  hint.className = "key-hint";
+  hint.textContent = ` (${t(`key.${key}`)})`;
+  button.replaceChildren(text, hint);
+}
+
 // A device the design leaves out: say so, and have the visit counted (its device and the
 // reason, nobody's id). Nothing is started.
 export async function deviceLeftOut({ config, document, window, fetch, screens }) {

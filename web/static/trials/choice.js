@@ -66,6 +66,20 @@ class ChoiceTrial extends ClipTrial {
     });
   }
 
+  // The picture to click before a play (and for a replay): the first clip's first frame, without
+  // its label, as no clip is playing yet; side by side, both clips' first frames. Never a black
+  // box to click.
+  showStill() {
+    if (this.sideBySide) return this.show([]);
+    this.videos[0].currentTime = 0;
+    this.show([1]);
+    this.labels[0].classList.add("off");
+  }
+
+  ready() {
+    this.showStill();
+  }
+
   setAnswerable(open) {
     for (const button of this.buttons) button.disabled = !open;
     this.answerBox.classList.toggle("disabled", !open);
@@ -100,7 +114,7 @@ class ChoiceTrial extends ClipTrial {
       for (const video of this.videos) video.pause();
       this.playing = false;
       this.plays -= 1;
-      this.show([]);
+      this.showStill();
       this.onEvent("play_failed", { reason: String(error) });
       this.prompt.textContent = t(this.touch() ? "choice.play_failed_touch" : "choice.play_failed");
       this.phase(this.open ? "answering" : "ready");
@@ -114,7 +128,10 @@ class ChoiceTrial extends ClipTrial {
 
   // Both clips have played: answering opens.
   openAnswer() {
-    this.show([]);
+    // The last clip's end is not left on the screen while choosing: the still if the pair may
+    // be played again, else nothing.
+    if (this.canPlay()) this.showStill();
+    else this.show([]);
     this.phase("answering");
     this.setAnswerable(true);
     this.answerBox.scrollIntoView?.({ block: "nearest" });

@@ -36,11 +36,13 @@ export function runClipTrial(Type, display, params, options = {}) {
   });
 }
 
-// Clips at the design's physical width once the screen is calibrated, else at their own size.
+// Clips at the design's physical width once the screen is calibrated (not scaled to the window,
+// which the stylesheet otherwise does), else at their own size.
 export function sizeVideo(video, widthPx) {
   Object.assign(video.style, {
     width: widthPx ? `${widthPx}px` : "",
     maxWidth: widthPx ? "none" : "",
+    maxHeight: widthPx ? "none" : "",
     height: widthPx ? "auto" : "",
   });
 }
@@ -120,6 +122,7 @@ export class ClipTrial {
       ? t(`${this.texts}.play_touch`)
       : t(`${this.texts}.play_keys`, { key: t(`key.${key}`) });
     this.prompt.textContent = selfInitiated ? play : "";
+    this.ready();
     this.phase("ready");
     if (!selfInitiated) this.play();
   }
@@ -228,6 +231,9 @@ export class ClipTrial {
     for (const url of this.urls) this.clips.release(url);
     this.resolve(data);
   }
+
+  // The type shows its clips ready to be played (they are loaded, at their first frame).
+  ready() {}
 
   // The type opens its answer (the clips have played).
   openAnswer() {}

@@ -2,6 +2,7 @@
 // as everywhere (Tab between items, arrows within a group of options, Enter sends). Resolves
 // with the answers once the form is sent; the server checks them again.
 
+import { labelWithKey } from "../participant/device.js";
 import { t } from "../messages.js";
 
 function field(question, index) {
@@ -67,7 +68,7 @@ export function ask(container, questions, send) {
     const submit = document.createElement("button");
     submit.type = "submit";
     submit.className = "primary";
-    submit.textContent = t("questions.continue");
+    labelWithKey(submit, t("questions.continue"));
     form.append(problem, submit);
     container.replaceChildren(form);
     form.querySelector("input")?.focus();

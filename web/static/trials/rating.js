@@ -3,8 +3,9 @@
 // rating. The Likert scale is a labelled radio group of one evenly spaced row (any width, any
 // zoom); the slider shows no thumb and no fill until it is first moved, so it suggests no value.
 
-import { isTouch } from "../participant/device.js";
+import { isTouch, labelWithKey } from "../participant/device.js";
 import { t } from "../messages.js";
+import { sliderKeyValue } from "./sliderkeys.js";
 
 // `record` (one of several scales, `scales.js`): the widget reports each change with
 // `onAnswer` and leaves the answer to the trial's own Enter or button; the Likert row is then
@@ -115,12 +116,16 @@ export function buildSlider(
   const confirm = document.createElement("button");
   confirm.type = "button";
   confirm.className = "primary";
-  confirm.textContent = isTouch() ? t("rate.confirm_touch") : t("rate.confirm");
+  labelWithKey(confirm, t("rate.confirm"));
   container.append(input, labels, readout);
   if (!record) container.append(confirm);
   let moved = false;
+  // Whether "Move the slider first" is showing: the first move takes it away again.
+  let warned = false;
   const mark = () => {
     moved = true;
+    if (warned) say("");
+    warned = false;
     input.classList.remove("unmoved");
     readout.textContent = input.value;
     confirm.disabled = false;
@@ -128,6 +133,7 @@ export function buildSlider(
   };
   const answer = () => {
     if (moved || !scale.require_movement) return onAnswer(Number(input.value));
+    warned = true;
     say(isTouch() ? t("rate.move_first_touch") : t("rate.move_first"));
   };
   input.addEventListener("input", mark);
@@ -149,16 +155,11 @@ export function buildSlider(
       readout.textContent = "";
     },
     onKey(event) {
-      // In a right-to-left page the slider's minimum is on the right: the arrow that points
-      // away from it raises the value.
-      const rtl = getComputedStyle(input).direction === "rtl" ? -1 : 1;
-      const sideways = { ArrowRight: rtl, ArrowLeft: -rtl }[event.key];
-      const direction = sideways ?? { ArrowUp: 1, ArrowDown: -1 }[event.key];
-      if (direction) {
-        const step = scale.step * (event.shiftKey ? 10 : 1);
-        const start = moved ? Number(input.value) : (scale.min + scale.max) / 2;
-        const value = start + direction * step;
-        input.value = String(Math.min(scale.max, Math.max(scale.min, value)));
+      const rtl = getComputedStyle(input).direction === "rtl";
+      const start = moved ? Number(input.value) : (scale.min + scale.max) / 2;
+      const value = sliderKeyValue(event, start, scale, rtl);
+      if (value !== null) {
+        input.value = String(value);
         mark();
         return true;
       }

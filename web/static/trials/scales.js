@@ -4,7 +4,7 @@
 // Likert row, arrows to a slider; Tab moves between them); Enter, or the button, gives the
 // answer once every scale has a value, and otherwise says which are missing.
 
-import { isTouch } from "../participant/device.js";
+import { isTouch, labelWithKey } from "../participant/device.js";
 import { t } from "../messages.js";
 import { buildLikert, buildSlider } from "./rating.js";
 
@@ -36,7 +36,7 @@ export function buildScales(container, scales, onAnswer, say = () => {}) {
   const submit = document.createElement("button");
   submit.type = "button";
   submit.className = "primary scales-submit";
-  submit.textContent = isTouch() ? t("rate.confirm_touch") : t("rate.confirm");
+  labelWithKey(submit, t("rate.confirm"));
   container.append(submit);
 
   const answer = () => {
