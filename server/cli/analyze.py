@@ -120,6 +120,15 @@ def add_analyze(parser: argparse.ArgumentParser) -> None:
         "--observed", default=None, help="measured (not manipulated) between factors, for η²G"
     )
     parser.add_argument("--format", choices=FORMATS, default="text", help="output format")
+    parser.add_argument(
+        "--scale-range",
+        nargs=2,
+        type=float,
+        metavar=("LOW", "HIGH"),
+        default=None,
+        help="with --format html: the figures' y axis, the rating scale's ends, e.g. 1 7 "
+        "(default: with SLUG the design's scale, with --data the data's range)",
+    )
     parser.add_argument("-o", "--output", default=None, help="output file (default: stdout)")
     parser.add_argument(
         "--figures", type=Path, help="with SLUG of a choice design: write its figures (PNG) here"
@@ -158,7 +167,11 @@ def _analyze(args: argparse.Namespace) -> int:
         )
     args.title = getattr(args, "title", None) or declared.design.title
     if getattr(args, "format", "text") == "html":  # the figures need the data and the scale
-        return _written(lambda: reports.html(declared, progress=_progress, title=args.title), args)
+
+        def page() -> str:
+            return reports.html(declared, None, _progress, args.title, _scale_range(args))
+
+        return _written(page, args)
     return _written(lambda: _formatted(reports.analysed(declared, _progress), args), args)
 
 
@@ -251,8 +264,20 @@ def _formatted(result: dict, args, frame=None) -> str:
     if fmt == "html":
         from perceptlab.analysis.report.html import to_html  # matplotlib: only for this format
 
-        return to_html(result, frame, title=getattr(args, "title", None))
+        title = getattr(args, "title", None)
+        return to_html(result, frame, title=title, scale_range=_scale_range(args))
     return to_text(result)
+
+
+def _scale_range(args) -> tuple[float, float] | None:
+    """`--scale-range LOW HIGH`, checked (a ValueError names the flag)."""
+    given = getattr(args, "scale_range", None)
+    if given is None:
+        return None
+    low, high = given
+    if not low < high:
+        raise ValueError(f"--scale-range: LOW ({low:g}) must be below HIGH ({high:g})")
+    return low, high
 
 
 def run_on_frame(frame, args, call: dict | None = None) -> int:

@@ -87,10 +87,11 @@ def html(
     stylesheet: str | None = None,
     progress: Callable[[str], None] | None = None,
     title: str | None = None,
+    axis: tuple[float, float] | None = None,
 ) -> str:
     """The report as an HTML page titled `title` (default: the design's title), its figures
-    on the scale's range with each participant's means; `stylesheet`: the URL of report.css,
-    for a page served under a CSP without inline styles (see `to_html`)."""
+    on `axis` (default: the scale's range) with each participant's means; `stylesheet`: the
+    URL of report.css, for a page served under a CSP without inline styles (see `to_html`)."""
     from perceptlab.analysis.report.html import to_html
 
     return to_html(
@@ -98,5 +99,5 @@ def html(
         data=analysed_frame(report),
         title=title or report.design.title,
         stylesheet=stylesheet,
-        scale_range=scale_range(report.design, report.call.get("dv", "response")),
+        scale_range=axis or scale_range(report.design, report.call.get("dv", "response")),
     )

@@ -152,3 +152,24 @@ def test_one_font_and_a_main_landmark(few):
     assert page.count("<main>") == 1 and "</main></body>" in page
     assert "serif" not in stylesheet_text().replace("sans-serif", "")
     assert "font-family" not in "".join(re.findall(r"<svg .*?</svg>", page, re.S))
+
+
+def test_the_command_takes_the_scales_range_for_a_csv(tmp_path, capsys):
+    import argparse
+
+    from perceptlab.server.cli import analyze as cli
+
+    parser = argparse.ArgumentParser()
+    cli.add_analyze(parser)
+    csv = tmp_path / "ratings.csv"
+    ratings().to_csv(csv, index=False)
+    out = tmp_path / "report.html"
+    argv = ["--data", str(csv), "--within", "profile", "--format", "html", "-o", str(out)]
+    assert cli.run_csv(parser.parse_args([*argv, "--scale-range", "1", "7"])) == 0
+    (figure,) = figures_of(out.read_text())
+    assert figure.get("data-range") == "1 7"
+    assert len(dots(figure, "participants")) == 4 * 3  # the CSV's participants, behind
+    out.unlink()
+    assert cli.run_csv(parser.parse_args([*argv, "--scale-range", "7", "1"])) == 2
+    assert "--scale-range: LOW (7) must be below HIGH (1)" in capsys.readouterr().err
+    assert not out.exists()  # a bad range writes nothing
