@@ -23,7 +23,7 @@ TEMPLATE = jinja2.Template(
     """<!doctype html>
 <html lang="en"><head><meta charset="utf-8"><title>{{ title }}</title>
 {% if stylesheet %}<link rel="stylesheet" href="{{ stylesheet }}">{% else %}<style>
-{{ css }}</style>{% endif %}</head><body>
+{{ css }}</style>{% endif %}</head><body><main>
 <h1>{{ title }}</h1>
 {% if summary %}<p class="note">{{ summary }}</p>{% endif %}
 <p class="note">{{ counts }}</p>
@@ -44,7 +44,7 @@ normalized to sum 1. {{ bt.test }}</p>{% endfor %}
 {% if figures %}<h2>Figures</h2>
 {% for fig in figures %}<figure><img alt="{{ fig.alt }}" src="data:image/png;base64,{{ fig.png }}">
 <figcaption>{{ fig.alt }}</figcaption></figure>{% endfor %}{% endif %}
-</body></html>
+</main></body></html>
 """,
     autoescape=True,
 )
