@@ -74,10 +74,12 @@ def test_ratings_by_condition_trials_and_flags(admin_client):
     assert admin_client.post(
         "/admin/e/demo/decisions",
         headers=BEARER,
-        json={"participant": state["participant"], "decision": "exclude", "reason": "a bot"},
+        json={"participant": state["participant"], "decision": "exclude", "reason": "a <b>bot</b>"},
     ).is_success
     again = admin_client.get(row["participant_url"], headers=BEARER).text
-    assert "decision: exclude (a bot)" in again.split('id="flags">')[1].split("</ul>")[0]
+    flags = again.split('id="flags">')[1].split("</ul>")[0]
+    assert "decision: exclude (a &lt;b&gt;bot&lt;/b&gt;)" in flags  # shown as text, not markup
+    assert "left out of the analysis" not in flags  # the decision says why, once
 
 
 def test_a_participant_of_no_such_number_or_another_study_is_not_found(admin_client):
