@@ -13,6 +13,7 @@ import statistics
 
 from perceptlab.server.catalog.registry import Served
 from perceptlab.server.design.schedule import between_cells
+from perceptlab.server.design.schema import Design
 from perceptlab.server.review.exclusions import catch_answers
 from perceptlab.server.store.models import ExperimentVersion, Participant, Response, Trial
 from sqlalchemy import select
@@ -69,5 +70,16 @@ def quality(session: Session, served: Served, experiment_id: int) -> dict:
         "cells": [
             {"between": cell, "quota": design.assignment.quota} for cell in between_cells(design)
         ],
-        "target": design.target_participants,
+        "target": _wanted(design),
     }
+
+
+def _wanted(design: Design) -> int | None:
+    """How many completions the study wants: its quota in every cell, else the design's
+    `target_participants` if it names one (None: it wants no number, and none is drawn)."""
+    cells = len(between_cells(design))
+    if design.assignment.quota is not None:
+        return design.assignment.quota * cells
+    if "target_participants" in design.model_fields_set:
+        return design.target_participants
+    return None

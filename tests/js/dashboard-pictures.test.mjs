@@ -191,3 +191,13 @@ test("the overview's line and every picture from one reply", () => {
   const names = pictures(reply, Date.parse("2026-12-24T10:10:00Z")).map((p) => p.name);
   assert.deepEqual(names, ["progress", "cells", "dropout", "rt", "spread", "catch", "held"]);
 });
+
+test("a study that wants no number shows its count alone, with no bar and no goal line", () => {
+  const reply = { rows: [done(1, "2026-12-24T10:05:00Z")], quality: { ...quality, target: null } };
+  const line = overviewOf(reply);
+  assert.equal(line.completed, "1");
+  assert.equal(line.bar, "");
+  const drawn = progress(reply.rows, null, Date.parse("2026-12-24T10:10:00Z"));
+  assert.equal(drawn.summary, "1 completed; the latest at 2026-12-24 10:05:00.");
+  assert.ok(!drawn.svg.includes("wanted"), drawn.svg);
+});

@@ -22,8 +22,8 @@ export function overviewOf(reply) {
   const list = cells(reply.rows, reply.quality.cells);
   const say = (c) => `${cellName(c.between)} ${c.completed}${c.quota ? `/${c.quota}` : ""}`;
   return {
-    completed: `${figures.completed}/${target}`,
-    bar: meter(figures.completed, target),
+    completed: target == null ? `${figures.completed}` : `${figures.completed}/${target}`,
+    bar: target == null ? "" : meter(figures.completed, target),
     cells: list.map(say).join(" · "),
     last: when(lastActivity(reply.rows)) || "nothing yet",
   };

@@ -19,7 +19,10 @@ export function progress(rows, target, now = Date.now()) {
   return {
     name: "progress",
     title: "Completed sessions over time",
-    summary: `${done.length} of ${target} wanted completed${latest}.`,
+    summary:
+      target == null
+        ? `${done.length} completed${latest}.`
+        : `${done.length} of ${target} wanted completed${latest}.`,
     head: ["completed at (UTC)", "completed so far"],
     body: done.map((at, i) => [when(at), i + 1]),
     svg: steps(points, {
