@@ -18,6 +18,7 @@ from helpers.servers import LiveServer
 from perceptlab.server.participation.installation import development_admin_token
 from perceptlab.server.planning.bots import simulate
 from perceptlab.server.store.db import make_engine, make_sessionmaker
+from playwright.sync_api import expect
 
 TOKEN = "t0ken-for-the-browser-dashboard"
 PLAYED = "2026-12-14T10:00:00Z"
@@ -185,9 +186,12 @@ def test_the_overview_and_a_studys_pictures_from_twenty_bots(
     page.goto(f"{base}/admin/login")
     check_screen(page, "dashboard login")
     log_in(page, base, TOKEN)
-    overview = page.locator("#overview-quality-test")
-    overview.locator('[data-name="bar"] svg.meter').wait_for(timeout=10_000)  # drawn by the page
-    assert overview.locator('[data-name="bar"]').inner_text().startswith("21/")
+    wanting = page.locator("#overview-assign-test")  # a quota of 20 in each of 3 cells: 60
+    wanting.locator('[data-name="bar"] svg.meter').wait_for(timeout=10_000)  # drawn by the page
+    assert wanting.locator('[data-name="bar"]').inner_text().startswith("5/60")
+    overview = page.locator("#overview-quality-test")  # no quota, no target: its count alone
+    expect(overview.locator('[data-name="bar"]')).to_have_text("21", timeout=10_000)
+    assert overview.locator("svg.meter").count() == 0
     assert overview.locator('[data-name="last"]').inner_text().startswith("20")  # ISO, UTC
     cells = page.locator('#overview-assign-test [data-name="cells"]').inner_text()
     assert "character=SD" in cells and "/20" in cells  # each cell against its quota of 20
@@ -204,11 +208,15 @@ def test_the_overview_and_a_studys_pictures_from_twenty_bots(
         assert picture.locator("table.visually-hidden caption").count() == 1
     assert drawn.locator("svg.chart[aria-hidden=true]").count() == len(PICTURES)
     spread = drawn.locator('[data-picture="spread"] .summary').inner_text()
-    assert "1 session of 21 gave the same rating on every trial" in spread, spread
+    # the straight-liner, and any bot whose four main ratings happened to be equal (the bots'
+    # ratings are drawn at random: a few in a hundred give one rating four times)
+    same = re.match(r"(\d+) sessions? of 21 gave the same rating on every trial \((.*)\)", spread)
+    listed = re.findall(r"\d+", same.group(2)) if same else []
+    assert "26" in listed and int(same.group(1)) == len(listed), spread
     caught = drawn.locator('[data-picture="catch"] .summary').inner_text()
     # (of 22 if the one in progress was shown the catch trial first, and answered it right)
     assert re.match(r"1 session of 2[12] failed at least one of 1 catch trial", caught), caught
-    assert "21 of" in drawn.locator('[data-picture="progress"] .summary').inner_text()
+    assert drawn.locator('[data-picture="progress"] .summary').inner_text().startswith("21 ")
     # The table's times are written as the "updated" time is: ISO, UTC, to the second.
     started = section.locator('[data-rows="participants"] tr.participant td:nth-child(5)').first
     assert re.fullmatch(r"\d{4}-\d\d-\d\d \d\d:\d\d:\d\d", started.inner_text())
