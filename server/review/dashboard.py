@@ -11,6 +11,7 @@ from perceptlab.server.design.schedule import between_cells
 from perceptlab.server.participation.assignment import cell_key, last_activity, status
 from perceptlab.server.planning.lock import status as lock_status
 from perceptlab.server.review.exclusions import screened_data
+from perceptlab.server.review.quality import wanted
 from perceptlab.server.store.models import (
     Event,
     Experiment,
@@ -36,7 +37,7 @@ class CellProgress:
 class ExperimentSummary:
     slug: str
     title: str
-    target: int
+    target: int | None  # completions wanted (`quality.wanted`); None: no number
     versions: list[dict] = field(default_factory=list)
     cells: list[CellProgress] = field(default_factory=list)
     started: int = 0
@@ -61,7 +62,7 @@ def summaries(session: Session, registry: Registry) -> list[ExperimentSummary]:
 
 def summary(session: Session, registry: Registry, slug: str) -> ExperimentSummary:
     design = registry.get(slug).design
-    result = ExperimentSummary(slug, design.title, design.target_participants)
+    result = ExperimentSummary(slug, design.title, wanted(design))
     experiment = session.scalar(select(Experiment).where(Experiment.slug == slug))
     participants = session.scalars(
         select(Participant)

@@ -70,11 +70,11 @@ def quality(session: Session, served: Served, experiment_id: int) -> dict:
         "cells": [
             {"between": cell, "quota": design.assignment.quota} for cell in between_cells(design)
         ],
-        "target": _wanted(design),
+        "target": wanted(design),
     }
 
 
-def _wanted(design: Design) -> int | None:
+def wanted(design: Design) -> int | None:
     """How many completions the study wants: its quota in every cell, else the design's
     `target_participants` if it names one (None: it wants no number, and none is drawn)."""
     cells = len(between_cells(design))

@@ -200,6 +200,8 @@ def test_the_overview_and_a_studys_pictures_from_twenty_bots(
     check_screen(page, "dashboard overview")
 
     section = page.locator("#experiment-quality-test")
+    counts = section.locator("p.counts").inner_text()
+    assert counts.startswith("21 completed ·"), counts  # it wants no number: none is said
     drawn = section.locator('[data-name="pictures"]')
     for name in PICTURES:
         picture = drawn.locator(f'[data-picture="{name}"]')

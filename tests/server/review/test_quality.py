@@ -78,10 +78,10 @@ def test_an_unchanged_poll_carries_no_figures(database_url, experiments_dir):
 def test_the_number_a_study_wants_is_its_quotas_or_its_declared_target_or_none():
     from helpers.paths import ROOT
     from perceptlab.server.design.loading import load_design
-    from perceptlab.server.review.quality import _wanted
+    from perceptlab.server.review.quality import wanted as wanted_by
 
     def wanted(path):
-        return _wanted(load_design(path, check_files=False).design)
+        return wanted_by(load_design(path, check_files=False).design)
 
     assert wanted(ROOT / "tests/designs/assign-test.yaml") == 60  # quota 20 x 3 cells
     assert wanted(ROOT / "experiments/demo.yaml") == 10  # target_participants: 10
