@@ -11,9 +11,15 @@ One import package whose parts live in the repository's top-level folders:
 ``analysis`` and ``stimuli`` are libraries: they never import ``server`` or each other.
 """
 
-from importlib.metadata import PackageNotFoundError, version
 
-try:
-    __version__ = version("perceptlab")
-except PackageNotFoundError:  # imported from a checkout that was never installed
-    __version__ = "0+unknown"
+def __getattr__(name: str) -> str:
+    # `__version__` read when asked (the web app's title): importlib.metadata and its search of
+    # the installed distributions cost every command ~30 ms, `perceptlab --help` included.
+    if name != "__version__":
+        raise AttributeError(f"module 'perceptlab' has no attribute {name!r}")
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("perceptlab")
+    except PackageNotFoundError:  # imported from a checkout that was never installed
+        return "0+unknown"

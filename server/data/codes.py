@@ -14,9 +14,8 @@ from __future__ import annotations
 from perceptlab.server.data.export import iso_utc
 from perceptlab.server.design.schema import Design
 from perceptlab.server.panels.protocols import listed_params, panel_params
-from perceptlab.server.participation.completion import too_fast
 from perceptlab.server.store.models import Experiment, ExperimentVersion, Participant
-from perceptlab.server.trust.quality import held_back
+from perceptlab.server.trust.quality import held_back, too_fast
 from sqlalchemy import select
 from sqlalchemy.orm import Session
 

@@ -30,13 +30,7 @@ from perceptlab.server.participation.adaptive import progress
 from perceptlab.server.participation.assignment import check_quota_at_completion, lock_experiment
 from perceptlab.server.refusal import Refusal
 from perceptlab.server.store.models import ExperimentVersion, Participant
-from perceptlab.server.trust.quality import (
-    answers_of,
-    clock_exempt,
-    elapsed_seconds,
-    held_reasons,
-    seconds_needed,
-)
+from perceptlab.server.trust.quality import answers_of, clock_exempt, held_reasons, too_fast
 from sqlalchemy import select
 from sqlalchemy.orm import Session
 
@@ -44,13 +38,6 @@ log = logging.getLogger("perceptlab")
 
 # One wording for every session of every design: no figure of the session or its cell in it.
 TOO_FAST = "this session went faster than its clips can be played, so it cannot be completed yet"
-
-
-def too_fast(participant: Participant) -> bool:
-    """Whether the completed (or, if not, the running) session is shorter than its clips."""
-    if not participant.min_seconds:
-        return False
-    return elapsed_seconds(participant) < seconds_needed(participant, 0, None)
 
 
 def check_completion(session: Session, participant: Participant, design: Design) -> None:

@@ -70,6 +70,13 @@ def elapsed_seconds(participant: Participant) -> float:
     return (end - participant.started_at).total_seconds()
 
 
+def too_fast(participant: Participant) -> bool:
+    """Whether the completed (or, if not, the running) session is shorter than its clips."""
+    if not participant.min_seconds:
+        return False
+    return elapsed_seconds(participant) < seconds_needed(participant, 0, None)
+
+
 def held_reasons(participant: Participant, design: Design, answers: list[Answer]) -> list[str]:
     """The `quality:` rules this session breaks (none without the block)."""
     rules = design.quality

@@ -1,24 +1,32 @@
 """`perceptlab --help` (and each `perceptlab CMD --help`) starts at once: it imports no HTTP
-client, science stack or database toolkit, as `python -X importtime` reports. `build_parser()`
-(the docs' CLI reference) knows every command of the table."""
+client, science stack or database toolkit, as `python -X importtime` reports; `validate`,
+`schedule`, `export` and `codes` import only what they use (no server app, no science stack, no
+database toolkit for a file). `build_parser()` (the docs' CLI reference) knows every command of
+the table."""
 
 from __future__ import annotations
 
 import argparse
+import os
 import subprocess
 import sys
 
 import pytest
 from helpers.paths import ROOT
+from helpers.taking_part import answer_all, app_client, finish, started
 from perceptlab.server.cli import COMMANDS, build_parser
 
 HEAVY = {"httpx", "pandas", "numpy", "scipy", "statsmodels", "matplotlib"}
 # not heavy as such, but `perceptlab --help` has no use for them either
 TOP_LEVEL_TOO = {"sqlalchemy", "pydantic", "fastapi", "uvicorn", "yaml", "alembic"}
+# the web server and what only it uses
+SERVING = {"fastapi", "starlette", "uvicorn", "httpx"}
+NOT_USED = ("perceptlab.server.http", "perceptlab.stimuli")
 
 
-def imported(*args: str) -> set[str]:
-    """The modules a `python -X importtime ARGS` run imports (read from its stderr)."""
+def imported(*args: str, env: dict[str, str] | None = None, says: str = "usage: perceptlab"):
+    """The modules a `python -X importtime ARGS` run imports (read from its stderr); the run
+    succeeds and prints `says`."""
     done = subprocess.run(
         [sys.executable, "-X", "importtime", *args],
         cwd=ROOT,
@@ -26,9 +34,10 @@ def imported(*args: str) -> set[str]:
         text=True,
         check=False,
         timeout=120,
+        env={**os.environ, **(env or {})},
     )
     assert done.returncode == 0, done.stderr[-2000:]
-    assert "usage: perceptlab" in done.stdout
+    assert says in done.stdout
     names = set()
     for line in done.stderr.splitlines():
         if line.startswith("import time:") and "|" in line:
@@ -41,6 +50,13 @@ def imported(*args: str) -> set[str]:
 
 def packages(modules: set[str]) -> set[str]:
     return {module.split(".")[0] for module in modules}
+
+
+def unused(modules: set[str]) -> set[str]:
+    """The imported modules of the web server or the stimuli (the analysis's numerical parts
+    import numpy: HEAVY finds them; the design's schema reads its `analysis:` options with the
+    pure-Python ones)."""
+    return {name for name in modules if name.startswith(NOT_USED) or name.split(".")[0] in SERVING}
 
 
 @pytest.mark.parametrize(
@@ -60,7 +76,54 @@ def test_help_imports_nothing_heavy(args):
 
 @pytest.mark.parametrize("command", sorted(COMMANDS))
 def test_each_commands_help_imports_nothing_heavy(command):
-    assert not packages(imported("-m", "perceptlab", command, "--help")) & HEAVY
+    modules = imported("-m", "perceptlab", command, "--help")
+    assert not packages(modules) & (HEAVY | TOP_LEVEL_TOO)
+    assert not unused(modules)
+    # the package's version (importlib.metadata and a search of the installed distributions)
+    # is read only by the web app
+    assert "importlib.metadata" not in modules
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["validate", "experiments/demo.yaml", "--no-files"],
+        ["schedule", "experiments/demo.yaml", "--participants", "2", "--format", "text"],
+    ],
+    ids=["validate", "schedule"],
+)
+def test_a_command_on_design_files_imports_no_database_or_server(args):
+    modules = imported(
+        "-m", "perceptlab", *args, says="demo" if args[0] == "validate" else "participant 2"
+    )
+    assert not packages(modules) & (HEAVY | {"sqlalchemy", "alembic"})
+    assert not unused(modules)
+
+
+@pytest.fixture
+def completed_demo(database_url, experiments_dir) -> str:
+    """A database (each kind) with one completed session of the demo."""
+    with app_client(database_url, experiments_dir) as client:
+        state = started(client, "demo")
+        answer_all(client, state)
+        assert finish(client, state).status_code == 200
+    return database_url
+
+
+@pytest.mark.parametrize(
+    ("args", "row"),
+    [
+        (["export", "demo"], "\ndemo,"),  # a row of the session's
+        (["export", "demo", "--format", "json"], '"demo"'),
+        (["codes", "demo"], "\n1\t"),
+    ],
+    ids=["export", "export json", "codes"],
+)
+def test_a_command_on_the_database_imports_no_science_stack_or_server(args, row, completed_demo):
+    modules = imported("-m", "perceptlab", *args, env={"DATABASE_URL": completed_demo}, says=row)
+    assert "sqlalchemy" in packages(modules)  # it did read the database (and the row is there)
+    assert not packages(modules) & HEAVY
+    assert not unused(modules)
 
 
 def test_the_whole_parser_imports_nothing_heavy():
