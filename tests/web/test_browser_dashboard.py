@@ -190,9 +190,10 @@ def test_the_overview_and_a_studys_pictures_from_twenty_bots(
     wanting.locator('[data-name="bar"] svg.meter').wait_for(timeout=10_000)  # drawn by the page
     assert wanting.locator('[data-name="bar"]').inner_text().startswith("5/60")
     overview = page.locator("#overview-quality-test")  # no quota, no target: its count alone
-    expect(overview.locator('[data-name="bar"]')).to_have_text("21", timeout=10_000)
+    last = overview.locator('[data-name="last"]')  # drawn by the page from its first poll
+    expect(last).to_have_text(re.compile(r"^20\d\d-\d\d-\d\d "), timeout=10_000)  # ISO, UTC
+    assert overview.locator('[data-name="bar"]').inner_text().strip() == "21"
     assert overview.locator("svg.meter").count() == 0
-    assert overview.locator('[data-name="last"]').inner_text().startswith("20")  # ISO, UTC
     cells = page.locator('#overview-assign-test [data-name="cells"]').inner_text()
     assert "character=SD" in cells and "/20" in cells  # each cell against its quota of 20
     folder = shots(tmp_path)
