@@ -8,18 +8,12 @@
 
 from __future__ import annotations
 
-import os
-import subprocess
-import sys
-import time
 import uuid
 from concurrent.futures import ThreadPoolExecutor
-from pathlib import Path
 
 import httpx
 import pytest
-from helpers.paths import ROOT
-from helpers.servers import free_port
+from helpers.servers import LoggedServer
 from perceptlab.server.store.db import make_engine, make_sessionmaker
 from perceptlab.server.store.models import Participant
 from sqlalchemy import select
@@ -29,55 +23,17 @@ pytestmark = pytest.mark.slow  # `perceptlab serve` with four workers in a subpr
 ADMIN_TOKEN = "deployment-admin-token-0123456789"
 
 
-class Served:
-    """`perceptlab serve` with extra arguments, its output in a file."""
-
-    def __init__(self, database_url: str, experiments: Path, log: Path, *args: str, **env: str):
-        self.port = free_port()
-        self.url = f"http://127.0.0.1:{self.port}"
-        self.log = log
-        environment = {
-            **{k: v for k, v in os.environ.items() if not k.startswith("PERCEPTLAB")},
-            "DATABASE_URL": database_url,
-            "PERCEPTLAB_ADMIN_TOKEN": ADMIN_TOKEN,
-            **env,
-        }
-        command = [sys.executable, "-m", "perceptlab", "serve", "--port", str(self.port)]
-        command += ["--experiments", str(experiments), *args]
-        with log.open("ab") as out:
-            self.process = subprocess.Popen(
-                command, env=environment, cwd=ROOT, stdout=out, stderr=subprocess.STDOUT
-            )
-        deadline = time.monotonic() + 60
-        while time.monotonic() < deadline:
-            try:
-                if httpx.get(self.url + "/", timeout=1).status_code == 200:
-                    return
-            except httpx.HTTPError:
-                if self.process.poll() is not None:
-                    break
-                time.sleep(0.2)
-        self.stop()
-        raise RuntimeError("the server did not start:\n" + log.read_text(errors="replace")[-3000:])
-
-    def stop(self) -> str:
-        self.process.terminate()
-        try:
-            self.process.wait(timeout=20)
-        except subprocess.TimeoutExpired:
-            self.process.kill()
-        return self.log.read_text(errors="replace")
-
-
 def test_the_access_log_of_four_workers_holds_no_secret(sqlite_url, experiments_dir, tmp_path):
-    server = Served(
+    server = LoggedServer(
         sqlite_url,
         experiments_dir,
         tmp_path / "serve.log",
         "--workers",
         "4",
-        PERCEPTLAB_RATE_LIMIT_EXEMPT='["127.0.0.1"]',
+        PERCEPTLAB_RATE_LIMIT_EXEMPT='["127.0.0.1"]',  # the default, said since it matters here
+        PERCEPTLAB_ADMIN_TOKEN=ADMIN_TOKEN,
     )
+    server.start()
     pid, study, session_id = "5ec7e7005f1e2d3c4b5a6978", "STUDYsecret77", "SESSIONsecret99"
     secrets = {pid, study, session_id, ADMIN_TOKEN}
     try:
@@ -108,15 +64,18 @@ def test_the_access_log_of_four_workers_holds_no_secret(sqlite_url, experiments_
 
 
 def test_one_start_limit_across_workers(database_url, experiments_dir, tmp_path):
-    server = Served(
+    server = LoggedServer(
         database_url,
         experiments_dir,
         tmp_path / "serve.log",
         "--workers",
         "2",
+        PERCEPTLAB_RATE_LIMIT_EXEMPT="[]",  # the limit under test
         PERCEPTLAB_SESSION_START_BURST="3",
         PERCEPTLAB_SESSION_STARTS_PER_MINUTE="0.5",
+        PERCEPTLAB_ADMIN_TOKEN=ADMIN_TOKEN,
     )
+    server.start()
     try:
 
         def start(_: int) -> int:
@@ -133,15 +92,18 @@ def test_one_start_limit_across_workers(database_url, experiments_dir, tmp_path)
 def test_behind_a_trusted_proxy_each_participant_is_their_own_client(
     database_url, experiments_dir, tmp_path
 ):
-    server = Served(
+    server = LoggedServer(
         database_url,
         experiments_dir,
         tmp_path / "serve.log",
         "--forwarded-allow-ips",
         "127.0.0.1",
+        PERCEPTLAB_RATE_LIMIT_EXEMPT="[]",  # the limit under test
         PERCEPTLAB_SESSION_START_BURST="2",
         PERCEPTLAB_SESSION_STARTS_PER_MINUTE="0.5",
+        PERCEPTLAB_ADMIN_TOKEN=ADMIN_TOKEN,
     )
+    server.start()
     try:
 
         def start(address: str) -> int:
@@ -168,15 +130,18 @@ def test_behind_a_trusted_proxy_each_participant_is_their_own_client(
 def test_forwarded_headers_from_an_untrusted_peer_are_ignored(
     sqlite_url, experiments_dir, tmp_path
 ):
-    server = Served(
+    server = LoggedServer(
         sqlite_url,
         experiments_dir,
         tmp_path / "serve.log",
         "--forwarded-allow-ips",
         "192.0.2.1",  # some proxy, not us
+        PERCEPTLAB_RATE_LIMIT_EXEMPT="[]",  # the limit under test
         PERCEPTLAB_SESSION_START_BURST="2",
         PERCEPTLAB_SESSION_STARTS_PER_MINUTE="0.5",
+        PERCEPTLAB_ADMIN_TOKEN=ADMIN_TOKEN,
     )
+    server.start()
     try:
         codes = [
             httpx.post(

@@ -102,24 +102,27 @@ class LiveServer:
 class LoggedServer(LiveServer):
     """`perceptlab serve` with its output kept in a file, so the test can read its errors."""
 
-    def __init__(self, database_url: str, experiments: Path, log: Path) -> None:
-        super().__init__(database_url, experiments)
-        self.log = log
+    def __init__(
+        self, database_url: str, experiments: Path, log: Path, *args: str, **env: str
+    ) -> None:
+        super().__init__(database_url, experiments, **env)
+        self.log, self.args = log, args  # args: more `perceptlab serve` arguments
 
     @property
     def env(self) -> dict[str, str]:
         # Every bot starts from 127.0.0.1: the per-address limit on session starts would
-        # throttle the run, not protect it.
-        return {**super().env, "PERCEPTLAB_RATE_LIMIT_EXEMPT": '["127.0.0.1"]'}
+        # throttle the run, not protect it (a test of that limit passes its own, "[]").
+        exempt = {"PERCEPTLAB_RATE_LIMIT_EXEMPT": '["127.0.0.1"]'}
+        return {**super().env, **exempt, **self.extra_env}
 
     def start(self) -> None:
         command = [sys.executable, "-m", "perceptlab", "serve", "--port", str(self.port)]
-        command += ["--experiments", str(self.experiments)]
+        command += ["--experiments", str(self.experiments), *self.args]
         with self.log.open("ab") as out:
             self.process = subprocess.Popen(
                 command, env=self.env, cwd=ROOT, stdout=out, stderr=subprocess.STDOUT
             )
-        deadline = time.monotonic() + 30
+        deadline = time.monotonic() + 60  # several workers start one after another
         while time.monotonic() < deadline:
             try:
                 if httpx.get(self.url + "/", timeout=1).status_code == 200:
@@ -128,9 +131,21 @@ class LoggedServer(LiveServer):
                 if self.process.poll() is not None:
                     break  # it exited: say why below
                 time.sleep(0.1)
+        self.stop()
         raise RuntimeError(
-            "the server did not start within 30 s:\n" + self.log.read_text(errors="replace")[-3000:]
+            "the server did not start within 60 s:\n" + self.log.read_text(errors="replace")[-3000:]
         )
+
+    def stop(self) -> str:  # type: ignore[override]  # and says what it wrote
+        """Stop it (killed if it does not stop in 20 s); everything it wrote."""
+        if self.process:
+            self.process.terminate()
+            try:
+                self.process.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                self.process.kill()
+                self.process.wait(timeout=10)
+        return self.log.read_text(errors="replace")
 
     def kill(self) -> None:
         self.process.kill()  # SIGKILL: no shutdown, no flush, connections cut mid-request

@@ -11,21 +11,16 @@ each database error was logged with its statement's `[parameters: ...]`.
 
 from __future__ import annotations
 
-import os
 import secrets
-import subprocess
-import sys
 import threading
 import time
 import uuid
 from concurrent.futures import ThreadPoolExecutor
-from pathlib import Path
 
 import httpx
 import pytest
-from helpers.paths import ROOT
 from helpers.postgres import fresh_postgres
-from helpers.servers import free_port
+from helpers.servers import LoggedServer
 from perceptlab.server.store.migrate import upgrade
 from sqlalchemy import create_engine, text
 
@@ -35,43 +30,6 @@ ADMIN_TOKEN = "logs-admin-token-" + "7" * 24
 PANEL, QUESTIONS = 8, 4  # participants on prolific-test and on people-questions
 KILL_EVERY_S = 0.15
 RETRY_FOR_S = 60
-
-
-class Served:
-    """`perceptlab serve --access-log`, everything it writes in one file."""
-
-    def __init__(self, database_url: str, experiments: Path, log: Path) -> None:
-        self.url = f"http://127.0.0.1:{free_port()}"
-        self.log = log
-        env = {k: v for k, v in os.environ.items() if not k.startswith("PERCEPTLAB")}
-        env |= {"DATABASE_URL": database_url, "PERCEPTLAB_ADMIN_TOKEN": ADMIN_TOKEN}
-        env["PERCEPTLAB_RATE_LIMIT_EXEMPT"] = '["127.0.0.1"]'  # every participant is local
-        command = [sys.executable, "-m", "perceptlab", "serve", "--access-log"]
-        command += ["--port", self.url.rsplit(":", 1)[1], "--experiments", str(experiments)]
-        with log.open("ab") as out:
-            self.process = subprocess.Popen(
-                command, env=env, cwd=ROOT, stdout=out, stderr=subprocess.STDOUT
-            )
-        deadline = time.monotonic() + 60
-        while time.monotonic() < deadline:
-            try:
-                if httpx.get(self.url + "/", timeout=1).status_code == 200:
-                    return
-            except httpx.HTTPError:
-                if self.process.poll() is not None:
-                    break
-                time.sleep(0.2)
-        self.stop()
-        raise RuntimeError("the server did not start:\n" + log.read_text(errors="replace")[-3000:])
-
-    def stop(self) -> str:
-        self.process.terminate()
-        try:
-            self.process.wait(timeout=20)
-        except subprocess.TimeoutExpired:
-            self.process.kill()
-            self.process.wait(timeout=10)
-        return self.log.read_text(errors="replace")
 
 
 class Killer(threading.Thread):
@@ -163,7 +121,14 @@ def test_killed_database_connections_leave_no_secret_in_any_log_line(
 ):
     database_url, drop = fresh_postgres(postgres_server)
     upgrade(database_url)
-    server = Served(database_url, experiments_dir, tmp_path / "serve.log")
+    server = LoggedServer(
+        database_url,
+        experiments_dir,
+        tmp_path / "serve.log",
+        "--access-log",
+        PERCEPTLAB_ADMIN_TOKEN=ADMIN_TOKEN,
+    )
+    server.start()
     killer = Killer(database_url)
     statuses: list[int] = []
     panels = [
