@@ -65,9 +65,13 @@ $(AXE): package.json package-lock.json
 	npm ci --no-audit --no-fund
 	touch $@
 
-# Browser tests drive Debian's Chromium, proxy tests Debian's nginx; install them when missing
-# and we may (root). Without them those tests are skipped, saying why.
-SYSTEM_DEPS := /usr/bin/chromium:chromium /usr/sbin/nginx:nginx
+# Browser tests drive Debian's Chromium, proxy tests Debian's nginx, the replication bundle's
+# analysis.R runs in Debian's R; install them when missing and we may (root). Without them those
+# tests are skipped, saying why.
+RLIB := /usr/lib/R/site-library
+SYSTEM_DEPS := /usr/bin/chromium:chromium /usr/sbin/nginx:nginx /usr/bin/Rscript:r-base-core \
+	$(RLIB)/afex:r-cran-afex $(RLIB)/emmeans:r-cran-emmeans $(RLIB)/lmerTest:r-cran-lmertest \
+	$(RLIB)/pbkrtest:r-cran-pbkrtest
 system-deps:
 	@missing=""; for pair in $(SYSTEM_DEPS); do [ -x "$${pair%%:*}" ] || missing="$$missing $${pair##*:}"; done; \
 	if [ -z "$$missing" ]; then :; \
