@@ -1,4 +1,5 @@
-"""`perceptlab stimuli build|plot`: the clips a design names, rendered; curves drawn."""
+"""`perceptlab stimuli build|plot|sheet`: the clips a design names, rendered; curves drawn; a
+contact sheet of a design's faces."""
 
 from __future__ import annotations
 
@@ -46,6 +47,33 @@ def add_stimuli(parser: argparse.ArgumentParser) -> None:
         help="a built clip or its curve CSV: plot its smile, head pitch and blink (repeatable)",
     )
     plot.set_defaults(run=_stimuli_plot)
+    sheet = commands.add_parser(
+        "sheet",
+        help="a contact sheet of a design's faces: rest, mid-blink, closed and smile peak of "
+        "each character, as PNG",
+    )
+    sheet.add_argument("file", type=Path, help="the design (YAML)")
+    sheet.add_argument(
+        "-o",
+        "--output",
+        type=Path,
+        default=None,
+        help="the PNG written (default: the design's file name with -sheet.png)",
+    )
+    sheet.add_argument(
+        "--render",
+        choices=["schematic", "mesh"],
+        default=None,
+        help="renderer for every face clip that does not name one (make.render)",
+    )
+    sheet.add_argument(
+        "--size",
+        type=_frame_size,
+        default=None,
+        metavar="WxH",
+        help="each frame at W x H pixels instead of the design's clips.width/height",
+    )
+    sheet.set_defaults(run=_stimuli_sheet)
 
 
 def _positive_int(text: str) -> int:
@@ -67,16 +95,12 @@ def _frame_size(text: str) -> tuple[int, int]:
 
 
 def _stimuli_build(args: argparse.Namespace) -> int:
-    from perceptlab.server.design.adaptive import grid_clips
-    from perceptlab.stimuli.pipeline.build import ClipSpec, build_clips
+    from perceptlab.stimuli.pipeline.build import build_clips
 
     for file in args.files:
         loaded = load(file, check_files=False)
         design = loaded.design
-        specs = [
-            ClipSpec(stimulus=s.id, file=s.file, levels=dict(s.levels), make=dict(s.make))
-            for s in design.every_stimulus + grid_clips(design)  # the adaptive grid too
-        ]
+        specs = _specs(design)
         if args.render:
             from perceptlab.stimuli.mesh.views import use_renderer
 
@@ -95,6 +119,35 @@ def _stimuli_build(args: argparse.Namespace) -> int:
             pad={s.file for s in design.every_stimulus},
         )
         print(f"{file}: {len(specs)} clips, manifest {manifest}")
+    return 0
+
+
+def _specs(design):  # type: ignore[no-untyped-def]
+    """Every clip a design names as ClipSpecs, the adaptive grid's too."""
+    from perceptlab.server.design.adaptive import grid_clips
+    from perceptlab.stimuli.pipeline.build import ClipSpec
+
+    return [
+        ClipSpec(stimulus=s.id, file=s.file, levels=dict(s.levels), make=dict(s.make))
+        for s in design.every_stimulus + grid_clips(design)
+    ]
+
+
+def _stimuli_sheet(args: argparse.Namespace) -> int:
+    from perceptlab.stimuli.pipeline.sheet import contact_sheet, write_png
+
+    design = load(args.file, check_files=False).design
+    width, height = args.size or (design.clips.width, design.clips.height)
+    image = contact_sheet(
+        _specs(design),
+        width=width,
+        height=height,
+        render=args.render,
+        title=f"{design.slug}: {design.title} ({args.file.name}, {width} x {height})",
+    )
+    out = args.output or Path(f"{args.file.stem}-sheet.png")
+    write_png(out, image)
+    print(f"{args.file}: {out} ({image.shape[1]} x {image.shape[0]} pixels)")
     return 0
 
 
