@@ -1,0 +1,284 @@
+"""`perceptlab methods`: the Method and Results text of the demo and the thesis designs, its
+numbers checked against the report's own result.
+
+The rating designs' data are stored as the server stores a session (an experiment version of
+the design file, participants, their scheduled trials and responses), from the design's
+`simulate:` model or, where it has none, a model with an effect of its first within factor;
+one more participant leaves without completing, so the exclusion rules have a reason to give.
+The numbers of the text are parsed back and compared with the unrounded numbers of the
+report's result (`reports.analysed`, the object `perceptlab analyze SLUG` prints) at the
+rounding the text prints them to.
+"""
+
+from __future__ import annotations
+
+import random
+import re
+import uuid
+from datetime import UTC, datetime, timedelta
+
+import pytest
+from helpers.paths import EXPERIMENTS
+from perceptlab.analysis.report.text import to_text
+from perceptlab.server.data.methods import analysed, gathered, methods_text, written
+from perceptlab.server.design.loading import load_design
+from perceptlab.server.design.schedule import between_cells, schedule
+from perceptlab.server.design.schema import Design
+from perceptlab.server.planning.simulated_ratings import on_scale
+from perceptlab.server.store.db import make_engine, make_sessionmaker
+from perceptlab.server.store.models import (
+    Experiment,
+    ExperimentVersion,
+    Participant,
+    Response,
+    Trial,
+)
+
+T0 = datetime(2026, 12, 1, 9, 0, tzinfo=UTC)
+
+
+def _mean(design: Design, levels: dict[str, str]) -> float:
+    """The expected rating: the design's simulate model, else the scale's middle plus an
+    effect of the first within factor's first level (a fifth of the scale)."""
+    if design.simulate is not None:
+        from perceptlab.server.planning.simulated_ratings import RatingModel
+
+        return RatingModel.of(design).mean(levels)
+    low, high = design.first_scale.bounds
+    first = design.within[0]
+    return (low + high) / 2 + (0.2 * (high - low) if levels.get(first.name) == first.levels[0] else 0)
+
+
+def store_study(url: str, name: str, participants: int | None = None, seed: int = 3) -> Design:
+    """The design file `name` stored as version 1, and its simulated sessions."""
+    loaded = load_design(EXPERIMENTS / f"{name}.yaml", check_files=False)
+    design = loaded.design
+    rng = random.Random(seed)
+    low, high = design.first_scale.bounds
+    span = high - low
+    cells = between_cells(design)
+    count = participants or design.target_participants
+    with make_sessionmaker(make_engine(url))() as session:
+        experiment = Experiment(slug=design.slug)
+        session.add(experiment)
+        session.flush()
+        version = ExperimentVersion(
+            experiment_id=experiment.id,
+            number=1,
+            sha256=loaded.sha256,
+            title=design.title,
+            text=loaded.text,
+            design=design.model_dump(mode="json"),
+            clip_dir=str(loaded.clip_dir),
+            clip_pins={},
+        )
+        session.add(version)
+        session.flush()
+        for number in range(count + 1):  # the last one leaves early
+            complete = number < count
+            started = T0 + timedelta(hours=number)
+            person = Participant(
+                version_id=version.id,
+                token=uuid.uuid4().hex,
+                client_id=uuid.uuid4().hex,
+                seed=seed + number,
+                between=cells[number % len(cells)],
+                device_class="desktop",
+                started_at=started,
+                completed_at=started + timedelta(minutes=10 + number % 7) if complete else None,
+            )
+            session.add(person)
+            session.flush()
+            offset = rng.gauss(0, 0.1 * span)
+            planned = schedule(design, seed + number, person.between)
+            for index, trial in enumerate(planned if complete else planned[:3]):
+                shown = started + timedelta(seconds=5 * index)
+                row = Trial(
+                    participant_id=person.id,
+                    index=index,
+                    block=trial.block,
+                    stimulus=trial.stimulus,
+                    levels=trial.levels,
+                    practice=trial.practice,
+                    catch=trial.catch,
+                )
+                session.add(row)
+                session.flush()
+                value = on_scale(
+                    design, _mean(design, trial.levels) + offset + rng.gauss(0, 0.15 * span)
+                )
+                session.add(
+                    Response(
+                        trial_id=row.id,
+                        participant_id=person.id,
+                        idempotency_key=uuid.uuid4().hex,
+                        value=value,
+                        rt_ms=900.0,
+                        plays=1,
+                        shown_at=shown,
+                        rating_enabled_at=shown + timedelta(seconds=2),
+                        responded_at=shown + timedelta(seconds=3),
+                    )
+                )
+        session.commit()
+    return design
+
+
+def _text_and_result(url: str, slug: str, fmt: str = "md") -> tuple[str, dict, object]:
+    with make_sessionmaker(make_engine(url))() as session:
+        facts = gathered(session, slug)
+    result = analysed(facts)
+    return written(facts, result, fmt), result, facts
+
+
+NUMBER = r"-?\d*\.?\d+"
+TEST = re.compile(
+    rf"F\((?P<df1>{NUMBER}), (?P<df2>{NUMBER})\) = (?P<F>{NUMBER}), "
+    rf"p (?P<rel>[<=]) (?P<p>{NUMBER})(?:, η²G = (?P<ges>{NUMBER}))?"
+)
+COMPARISON = re.compile(
+    rf"^- (?P<contrast>.+?): (?P<symbol>[Δψ]) = (?P<estimate>{NUMBER}), "
+    rf"t\((?P<df>{NUMBER})\) = (?P<t>{NUMBER}), p (?P<rel>[<=]) (?P<p>{NUMBER}) \((?P<adj>\w+)\)$",
+    re.M,
+)
+
+
+def _close(printed: str, value: float, decimals: int) -> bool:
+    """A number printed at ``decimals`` is ``value`` rounded (half a unit of the last digit)."""
+    return abs(float(printed) - value) <= 0.5 * 10**-decimals + 1e-9
+
+
+def _decimals(printed: str) -> int:
+    return len(printed.partition(".")[2])
+
+
+def check_tests(text: str, result: dict) -> None:
+    """Every ANOVA row's F, df, p and η²G appear in the Results, in the report's order."""
+    results = text.partition("# Results")[2]
+    printed = [m.groupdict() for m in TEST.finditer(results.replace("*", ""))]
+    assert len(printed) == len(result["anova"]), (printed, result["anova"])
+    for row, shown in zip(result["anova"], printed, strict=True):
+        corrected = row.get("eps_gg") is not None and row["eps_gg"] < 1
+        scale = min(1.0, row["eps_gg"]) if corrected else 1.0
+        p = row["p_gg"] if corrected else row["p"]
+        assert _close(shown["df1"], row["df1"] * scale, _decimals(shown["df1"])), (row, shown)
+        assert _close(shown["df2"], row["df2"] * scale, _decimals(shown["df2"])), (row, shown)
+        assert _close(shown["F"], row["F"], 2), (row, shown)
+        if shown["rel"] == "<":
+            assert shown["p"] == ".001" and p < 0.001
+        else:
+            assert _close(shown["p"], p, 3), (row, shown)
+        if row.get("ges") is not None and result["meta"]["model"] != "mixed":
+            assert _close(shown["ges"], row["ges"], 2), (row, shown)
+        name = row["effect"].split(":")
+        assert (" × ".join(name) if len(name) > 1 else f"main effect of {name[0]}") in results
+
+
+def check_comparisons(text: str, result: dict) -> None:
+    """Every post hoc and planned contrast, each number at its printed rounding."""
+    printed = [m.groupdict() for m in COMPARISON.finditer(text.replace("*", ""))]
+    rows = result["posthoc"] + (result.get("contrasts") or [])
+    assert len(printed) == len(rows)
+    for row, shown in zip(rows, printed, strict=True):
+        assert shown["contrast"].startswith(row["contrast"])
+        assert _close(shown["estimate"], row["estimate"], 2)
+        assert _close(shown["t"], row["t"], 2)
+        assert _close(shown["df"], row["df"], _decimals(shown["df"]))
+        if shown["rel"] == "<":
+            assert row["p_adj"] < 0.001
+        else:
+            assert _close(shown["p"], row["p_adj"], 3)
+        assert shown["adj"] == row["adjust"]
+
+
+def check_means(text: str, result: dict, design: Design) -> None:
+    factors = {f.name for f in design.factors}
+    rows = {
+        (r["effect"], str(r[r["effect"]])): r
+        for r in result["descriptives"]
+        if r["effect"] in factors
+    }
+    table = re.findall(rf"^\| (\w+) \| (\S+) \| ({NUMBER}) \| ({NUMBER}) \| (\d+) \|$", text, re.M)
+    assert len(table) == len(rows)
+    for effect, level, mean, sd, n in table:
+        row = rows[(effect, level)]
+        assert _close(mean, row["mean"], 2) and _close(sd, row["sd"], 2)
+        assert int(n) == row["n"]
+
+
+def check_participants(text: str, result: dict, count: int) -> None:
+    people = text.partition("## Participants")[2].partition("## Stimuli")[0]
+    assert f"{count + 1} people started the study" in people
+    assert f"{count} completed it" in people
+    assert "session not completed (*n* = 1)" in people
+    analysed_n = result["meta"]["n_participants"]
+    assert f"The analysis includes {analysed_n} participants" in people
+
+
+@pytest.fixture
+def url(sqlite_url):
+    return sqlite_url
+
+
+def test_the_demo_s_method_and_results_carry_the_report_s_numbers(url):
+    design = store_study(url, "demo")
+    text, result, facts = _text_and_result(url, "demo")
+    check_tests(text, result)
+    check_comparisons(text, result)
+    check_means(text, result, design)
+    check_participants(text, result, design.target_participants)
+    # the same lines as the report's text (the report prints them after "effect: ")
+    report = to_text(result)
+    for row in result["anova"]:
+        line = next(line for line in report.splitlines() if line.startswith(row["effect"] + ": "))
+        assert line.split(": ", 1)[1].split(" (")[0] in text.replace("*", "")
+    # what was run: the scale's anchors, the clips, self-initiation, no breaks, the plan
+    assert "7-point scale (1 = very unnatural, 4 = neutral, 7 = very natural)" in text
+    assert "18 clips" in text and "3 clips per combination" in text
+    assert "participants started it themselves (Space or a tap)" in text
+    assert "No breaks were scheduled" in text
+    assert "with Bonferroni's correction" in text
+    assert "model vs others" in text and "not preregistered" in text
+    assert "The median session lasted 12.0 min (10 completed sessions)" in text
+    assert facts.recruited == 11
+
+
+def test_the_formats_mark_up_the_same_text(url):
+    store_study(url, "demo")
+    with make_sessionmaker(make_engine(url))() as session:
+        md = methods_text(session, "demo", "md")
+        tex = methods_text(session, "demo", "tex")
+        docx = methods_text(session, "demo", "docx-md")
+        with pytest.raises(ValueError, match="--format"):
+            methods_text(session, "demo", "rtf")
+    assert md.startswith("# How natural is this blink?\n\n# Method\n\n## Participants")
+    assert "\\section{Method}" in tex and "\\subsection{Participants}" in tex
+    assert "\\textit{F}(" in tex and "$\\eta^2_G$" in tex and "\\begin{tabular}" in tex
+    assert "#" not in tex.replace("\\#", "")  # escaped where it is text
+    assert docx.startswith('---\ntitle: "How natural is this blink?"\n---')
+    assert "η^2^~G~" in docx and "Table: Means" in docx and "{.mark}" in docx
+    assert "> **Edit:**" in md
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    "name", ["smile-linearity-head", "smile-model-characters", "blink-profiles"]
+)
+def test_the_thesis_designs_method_and_results_carry_the_report_s_numbers(url, name):
+    design = store_study(url, name)
+    text, result, _ = _text_and_result(url, name)
+    check_tests(text, result)
+    check_comparisons(text, result)
+    check_means(text, result, design)
+    check_participants(text, result, design.target_participants)
+    if name == "smile-linearity-head":
+        assert "pooled participant × cell error term" in text
+        assert "slider from 0 (not genuine) to 100 (genuine)" in text
+        assert "with Tukey's method" in text and "simple effects" in text
+        assert "on Amazon Mechanical Turk" in text
+    if name == "smile-model-characters":
+        assert "linear mixed model" in text and "Satterthwaite's" in text
+        assert "SD: *n* = 60, KB: *n* = 59, CP: *n* = 59" in text
+    if name == "blink-profiles":
+        assert "13.64 cm wide" in text and "blocks by character" in text
+        assert "shown 2 times" in text
