@@ -295,9 +295,7 @@ async def export(served: ServedDep, db: DbDep, fmt: str, include_pilot: bool = F
         body, media = to_csv(columns, rows), "text/csv"
     else:
         body, media = to_json(columns, rows), "application/json"
-    name = f"{served.design.slug}.{fmt}"
-    headers = {"Content-Disposition": f'attachment; filename="{name}"'}
-    return Response(body, media_type=media, headers=headers)
+    return Response(body, media_type=media, headers=_attachment(f"{served.design.slug}.{fmt}"))
 
 
 def _export_rows(session, slug: str, include_pilot: bool):
@@ -349,6 +347,41 @@ async def _choice_report(design, db: DbDep, include_pilot: bool) -> HTMLResponse
         return HTMLResponse(await anyio.to_thread.run_sync(analysed))
     except ValueError as error:
         raise Refusal("conflict", "analysis", f"cannot analyse yet: {error}") from None
+
+
+def _attachment(name: str) -> dict[str, str]:
+    return {"Content-Disposition": f'attachment; filename="{name}"'}
+
+
+@router.get("/e/{slug}/methods.md", dependencies=[Admin])
+async def methods(served: ServedDep, db: DbDep, include_pilot: bool = False) -> Response:
+    """The Method and Results text (`perceptlab methods SLUG`), Markdown to download."""
+    from perceptlab.server.data.methods import analysed, gathered, written
+
+    facts = await db.run(gathered, served.design.slug, include_pilot)
+    try:  # the report's statistics in a thread, holding no connection
+        text = await anyio.to_thread.run_sync(lambda: written(facts, analysed(facts)))
+    except ValueError as error:
+        raise Refusal("conflict", "analysis", f"cannot analyse yet: {error}") from None
+    name = f"{served.design.slug}-methods.md"
+    return Response(text, media_type="text/markdown; charset=utf-8", headers=_attachment(name))
+
+
+@router.get("/e/{slug}/bundle.zip", dependencies=[Admin])
+async def bundle(served: ServedDep, db: DbDep, include_pilot: bool = False) -> Response:
+    """The replication bundle (`perceptlab bundle SLUG -o SLUG.zip`): data, designs, clip
+    hashes, lock, exclusions, report and analysis.R, as one .zip."""
+    from perceptlab.server.data.bundle import bundle_zip_bytes, collect
+
+    slug = served.design.slug
+    try:
+        collected = await db.run(
+            lambda session: collect(session, slug, include_pilot=include_pilot)
+        )
+        body = await anyio.to_thread.run_sync(bundle_zip_bytes, collected)
+    except ValueError as error:
+        raise Refusal("conflict", "bundle", f"cannot bundle yet: {error}") from None
+    return Response(body, media_type="application/zip", headers=_attachment(f"{slug}-bundle.zip"))
 
 
 @router.get("/e/{slug}", dependencies=[Admin])
