@@ -1,0 +1,186 @@
+"""What each platform's participant page sends, as one simulated participant of bench/peers.py.
+
+Each protocol is an async function `(client, base, tally, stop_at)` that starts one participant
+and answers up to 48 trials with no think time, stopping after the trial in flight once the
+round's time is up. `tally` collects the latencies (ms) of the start and of every trial and the
+number of trials the server acknowledged as stored. A trial's latency is the time of the
+requests its page sends for it, one after another, as a browser would.
+
+- perceptlab (web/static): the start (POST /api/e/{slug}/participants) and the page's first
+  heartbeat; per trial, the `played` event the clip's end sends and the answer (the outbox
+  sends them in this order, one at a time); the completion after the last.
+- psiTurk 3.3.1 (psiturk.js, psiturk/experiment.py): the ad, the consent, /exp (which creates the
+  participant), the task data's fetch (GET /sync/<uniqueid>), startTask's save and /inexp; per
+  trial `recordTrialData` then `saveData`, i.e. a PUT of the whole task data (every trial so
+  far) to /sync/<uniqueid>, which is how a psiTurk page stores a trial as it is answered; the
+  completion (/complete) after the last.
+- oTree 6: the session-wide link /join/<code> (its redirects to the participant's first page);
+  per trial the page's form submitted (POST, one IntegerField) and the next page it redirects
+  to (GET, rendered).
+"""
+
+from __future__ import annotations
+
+import time
+import uuid
+from dataclasses import dataclass, field
+from datetime import UTC, datetime
+
+import httpx
+
+TRIALS = 48
+SLUG = "load-48"
+# A desktop browser: psiTurk's ad refuses some user agents, and the same header for everyone.
+USER_AGENT = (
+    "Mozilla/5.0 (X11; Linux x86_64) AppleWebKit/537.36 (KHTML, like Gecko) "
+    "Chrome/131.0.0.0 Safari/537.36"
+)
+
+
+@dataclass
+class Tally:
+    """One round's figures for one platform."""
+
+    starts_ms: list[float] = field(default_factory=list)
+    trials_ms: list[float] = field(default_factory=list)
+    stored: int = 0  # trials acknowledged by the server
+    participants: int = 0
+    completed: int = 0
+
+
+class Refused(RuntimeError):
+    """A reply the real page would not go on from."""
+
+
+def _check(reply: httpx.Response, what: str) -> httpx.Response:
+    if reply.status_code >= 400:
+        raise Refused(f"{what}: HTTP {reply.status_code} {reply.text[:300]}")
+    return reply
+
+
+def _now() -> str:
+    return datetime.now(UTC).isoformat().replace("+00:00", "Z")
+
+
+async def perceptlab(client: httpx.AsyncClient, tally: Tally, stop_at: float) -> None:
+    started = time.perf_counter()
+    body = {"client_id": uuid.uuid4().hex, "resume_secret": uuid.uuid4().hex + uuid.uuid4().hex}
+    state = _check(await client.post(f"/api/e/{SLUG}/participants", json=body), "start").json()
+    token = state["token"]
+    _check(await client.post(f"/api/participants/{token}/heartbeat"), "heartbeat")
+    tally.starts_ms.append((time.perf_counter() - started) * 1000)
+    tally.participants += 1
+    for trial in sorted(state["trials"], key=lambda each: each["index"]):
+        if time.perf_counter() >= stop_at:
+            return
+        index = trial["index"]
+        started = time.perf_counter()
+        event = {"kind": "played", "detail": {"plays": 1}, "trial_index": index,
+                 "client_time": _now()}  # fmt: skip
+        _check(await client.post(f"/api/participants/{token}/events", json=event), "event")
+        answer = {
+            "trial_index": index,
+            "value": 50.0,
+            "rt_ms": 812.5,
+            "plays": 1,
+            "idempotency_key": uuid.uuid4().hex,
+            "play_delay_ms": 41.0,
+            "dropped_frames": 0,
+            "shown_at": _now(),
+            "rating_enabled_at": _now(),
+            "responded_at": _now(),
+        }
+        reply = await client.post(f"/api/participants/{token}/responses", json=answer)
+        if _check(reply, "answer").json().get("duplicate"):
+            raise Refused(f"answer {index} was taken for a repeat")
+        tally.trials_ms.append((time.perf_counter() - started) * 1000)
+        tally.stored += 1
+    _check(await client.post(f"/api/participants/{token}/complete"), "complete")
+    tally.completed += 1
+
+
+async def psiturk(client: httpx.AsyncClient, tally: Tally, stop_at: float) -> None:
+    worker, assignment = f"W{uuid.uuid4().hex[:13]}", f"A{uuid.uuid4().hex[:29]}"
+    ids = {"hitId": "PEERSBENCH", "assignmentId": assignment, "workerId": worker, "mode": "live"}
+    uid = f"{worker}:{assignment}"
+    started = time.perf_counter()
+    _check(await client.get("/ad", params=ids), "ad")
+    _check(await client.get("/consent", params=ids), "consent")
+    page = _check(await client.get("/exp", params=ids), "exp").text
+    if f'"{uid}"' not in page:
+        raise Refused("/exp did not give the participant's uniqueId")
+    task = _check(await client.get(f"/sync/{uid}"), "fetch").json()
+    now_ms = int(time.time() * 1000)
+    task.update(
+        {
+            "id": uid,
+            "currenttrial": 0,
+            "data": [],
+            "questiondata": {},
+            "eventdata": [
+                {"eventtype": "initialized", "value": None, "timestamp": now_ms, "interval": 0},
+                {
+                    "eventtype": "window_resize",
+                    "value": [1280, 800],
+                    "timestamp": now_ms,
+                    "interval": 0,
+                },
+            ],  # fmt: skip
+            "useragent": USER_AGENT,
+            "mode": "live",
+        }
+    )
+    _check(await client.put(f"/sync/{uid}", json=task), "save")  # startTask: saveData, inexp
+    _check(await client.post("/inexp", data={"uniqueId": uid}), "inexp")
+    tally.starts_ms.append((time.perf_counter() - started) * 1000)
+    tally.participants += 1
+    for index in range(TRIALS):
+        if time.perf_counter() >= stop_at:
+            return
+        started = time.perf_counter()
+        trialdata = {
+            "phase": "TEST",
+            "trial_index": index,
+            "stimulus": "posed.mp4",
+            "rating": 50,
+            "rt": 812.5,
+            "plays": 1,
+        }
+        task["data"].append(
+            {
+                "uniqueid": uid,
+                "current_trial": task["currenttrial"],
+                "dateTime": int(time.time() * 1000),
+                "trialdata": trialdata,
+            }
+        )
+        task["currenttrial"] += 1
+        _check(await client.put(f"/sync/{uid}", json=task), "save")
+        tally.trials_ms.append((time.perf_counter() - started) * 1000)
+        tally.stored += 1
+    _check(await client.get("/complete", params={"uniqueId": uid, "mode": "live"}), "complete")
+    tally.completed += 1
+
+
+async def otree(client: httpx.AsyncClient, tally: Tally, stop_at: float, join_code: str) -> None:
+    started = time.perf_counter()
+    page = _check(await client.get(f"/join/{join_code}", follow_redirects=True), "join")
+    if "/ratings/Rate/1" not in page.url.path:
+        raise Refused(f"/join led to {page.url} (no participant left in the session?)")
+    tally.starts_ms.append((time.perf_counter() - started) * 1000)
+    tally.participants += 1
+    url = page.url.path
+    for index in range(TRIALS):
+        if time.perf_counter() >= stop_at:
+            return
+        started = time.perf_counter()
+        reply = _check(
+            await client.post(url, data={"rating": "50"}, follow_redirects=True), "submit"
+        )
+        following = f"/ratings/Rate/{index + 2}" if index + 1 < TRIALS else "/OutOfRange"
+        if following not in reply.url.path:  # a form refused is the same page again
+            raise Refused(f"round {index + 1}: the submit led to {reply.url}")
+        tally.trials_ms.append((time.perf_counter() - started) * 1000)
+        tally.stored += 1
+        url = reply.url.path
+    tally.completed += 1
