@@ -101,6 +101,7 @@ class Peer:
         self.process: subprocess.Popen | None = None
         self.server: ServerProcess | None = None
         self.join_codes: list[str] = []
+        self.sockets = True  # oTree's pages open their websocket
 
     def create_database(self) -> None:
         with create_engine(ADMIN, isolation_level="AUTOCOMMIT").connect() as connection:
@@ -220,6 +221,7 @@ async def run_round(
     """C participants in flight for `seconds` on one platform: its figures for the round."""
     tally, errors = Tally(), []
     join = peer.join_codes[-1] if peer.platform == "otree" else None
+    sockets = peer.sockets
     protocol = {"perceptlab": perceptlab, "psiturk": psiturk, "otree": otree}[peer.platform]
 
     async def worker(stop_at: float) -> None:
@@ -232,7 +234,7 @@ async def run_round(
             )  # fmt: skip
             try:
                 if join:
-                    await protocol(client, tally, stop_at, join)
+                    await protocol(client, tally, stop_at, join, socket=sockets)
                 else:
                     await protocol(client, tally, stop_at)
             except Exception as error:  # noqa: BLE001 - reported, and the run fails
@@ -301,6 +303,11 @@ def main() -> int:
     parser.add_argument("--concurrency", default="10,50", help="participants in flight")
     parser.add_argument("--only", default=",".join(PLATFORMS), help="platforms to run")
     parser.add_argument("--json", type=Path, help="write every figure to this file too")
+    parser.add_argument(
+        "--otree-without-socket",
+        action="store_true",
+        help="leave out the websocket each oTree page opens while it is shown",
+    )
     args = parser.parse_args()
     args.concurrency = [int(c) for c in args.concurrency.split(",")]
     only = [name for name in args.only.split(",") if name]
@@ -312,6 +319,8 @@ def main() -> int:
     suffix = uuid.uuid4().hex[:8]
     with tempfile.TemporaryDirectory(prefix="perceptlab-peers-") as tmp, design_folder() as folder:
         peers = {name: Peer(name, Path(tmp), suffix) for name in PLATFORMS if name in only}
+        for peer in peers.values():
+            peer.sockets = not args.otree_without_socket
         try:
             for peer in peers.values():
                 peer.create_database()

@@ -16,17 +16,22 @@ requests its page sends for it, one after another, as a browser would.
   completion (/complete) after the last.
 - oTree 6: the session-wide link /join/<code> (its redirects to the participant's first page);
   per trial the page's form submitted (POST, one IntegerField) and the next page it redirects
-  to (GET, rendered).
+  to (GET, rendered). Every oTree page opens a websocket (`/auto_advance`, its
+  page-websocket-redirect.js) while it is shown: opened once the page is in, closed as its form
+  is submitted (`socket=False` leaves it out).
 """
 
 from __future__ import annotations
 
+import html
+import re
 import time
 import uuid
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
 
 import httpx
+from websockets.asyncio.client import ClientConnection, connect
 
 TRIALS = 48
 SLUG = "load-48"
@@ -162,25 +167,52 @@ async def psiturk(client: httpx.AsyncClient, tally: Tally, stop_at: float) -> No
     tally.completed += 1
 
 
-async def otree(client: httpx.AsyncClient, tally: Tally, stop_at: float, join_code: str) -> None:
+SOCKET_URL = re.compile(r'data-socket-url="([^"]+)"')
+
+
+async def _page_socket(page: httpx.Response) -> ClientConnection:
+    """The page's auto-advance websocket, open (as its script opens it once the page is in)."""
+    found = SOCKET_URL.search(page.text)
+    if found is None:
+        raise Refused(f"{page.url.path}: no auto-advance socket in the page")
+    base = f"ws://{page.url.host}:{page.url.port}"
+    return await connect(base + html.unescape(found.group(1)))
+
+
+async def otree(
+    client: httpx.AsyncClient,
+    tally: Tally,
+    stop_at: float,
+    join_code: str,
+    socket: bool = True,
+) -> None:
     started = time.perf_counter()
     page = _check(await client.get(f"/join/{join_code}", follow_redirects=True), "join")
     if "/ratings/Rate/1" not in page.url.path:
         raise Refused(f"/join led to {page.url} (no participant left in the session?)")
+    shown = await _page_socket(page) if socket else None
     tally.starts_ms.append((time.perf_counter() - started) * 1000)
     tally.participants += 1
-    url = page.url.path
-    for index in range(TRIALS):
-        if time.perf_counter() >= stop_at:
-            return
-        started = time.perf_counter()
-        reply = _check(
-            await client.post(url, data={"rating": "50"}, follow_redirects=True), "submit"
-        )
-        following = f"/ratings/Rate/{index + 2}" if index + 1 < TRIALS else "/OutOfRange"
-        if following not in reply.url.path:  # a form refused is the same page again
-            raise Refused(f"round {index + 1}: the submit led to {reply.url}")
-        tally.trials_ms.append((time.perf_counter() - started) * 1000)
-        tally.stored += 1
-        url = reply.url.path
-    tally.completed += 1
+    try:
+        for index in range(TRIALS):
+            if time.perf_counter() >= stop_at:
+                return
+            started = time.perf_counter()
+            page = _check(
+                await client.post(page.url.path, data={"rating": "50"}, follow_redirects=True),
+                "submit",
+            )
+            if shown is not None:  # the browser has left the page: its socket closes
+                await shown.close()
+                shown = None
+            following = f"/ratings/Rate/{index + 2}" if index + 1 < TRIALS else "/OutOfRange"
+            if following not in page.url.path:  # a form refused is the same page again
+                raise Refused(f"round {index + 1}: the submit led to {page.url}")
+            if socket and index + 1 < TRIALS:
+                shown = await _page_socket(page)
+            tally.trials_ms.append((time.perf_counter() - started) * 1000)
+            tally.stored += 1
+        tally.completed += 1
+    finally:
+        if shown is not None:
+            await shown.close()
