@@ -79,15 +79,31 @@ def free_port() -> int:
 class ServerProcess:
     """`perceptlab serve` in its own process group, so SIGKILL takes every worker with it."""
 
-    def __init__(self, database_url: str, experiments: Path, log: Path, workers: int = 1) -> None:
+    def __init__(
+        self,
+        database_url: str,
+        experiments: Path,
+        log: Path,
+        workers: int = 1,
+        profile: Path | None = None,
+        checkout: Path | None = None,
+    ) -> None:
         self.database_url, self.experiments, self.log = database_url, experiments, log
         self.workers = workers
+        # cProfile's statistics written there (bench/profiled.py); the code of another checkout
+        # served instead of this one's (bench/checkout.py)
+        self.profile, self.checkout = profile, checkout
         self.port = free_port()
         self.url = f"http://127.0.0.1:{self.port}"
         self.process: subprocess.Popen | None = None
 
     def start(self, timeout_s: float = 60) -> None:
-        command = [sys.executable, "-m", "perceptlab", "serve", "--port", str(self.port)]
+        command = [sys.executable, "-m", "perceptlab"]
+        if self.profile is not None:
+            command = [sys.executable, str(ROOT / "bench" / "profiled.py"), str(self.profile)]
+        elif self.checkout is not None:
+            command = [sys.executable, str(ROOT / "bench" / "checkout.py"), str(self.checkout)]
+        command += ["serve", "--port", str(self.port)]
         command += ["--experiments", str(self.experiments), "--workers", str(self.workers)]
         env = {
             **os.environ,
