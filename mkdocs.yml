@@ -84,6 +84,7 @@ nav:
       - Devices and accessibility: how-to/devices.md
       - Check designs in your editor: how-to/editor-schema.md
       - The thesis's experiments: how-to/thesis.md
+      - Look at the faces: how-to/contact-sheet.md
       - MTurk and other panels: how-to/panels.md
       - The dashboard: how-to/dashboard.md
       - Screen data quality: how-to/data-quality.md
