@@ -131,11 +131,11 @@ def order(design: Design) -> str:
 
 
 def design_paragraph(design: Design) -> str:
-    def one(factor) -> str:
-        return f"{len(factor.levels)} ({factor.name}: {', '.join(factor.levels)})"
+    def one(factor, said: str = "") -> str:
+        return f"{len(factor.levels)} ({factor.name}: {', '.join(factor.levels)}{said})"
 
     within = [one(f) for f in design.within]
-    between = [one(f) + ", between participants" for f in design.between]
+    between = [one(f, "; between participants") for f in design.between]
     shape = (
         "mixed"
         if within and between
@@ -188,7 +188,7 @@ def exclusion_rules(design: Design) -> str:
             else f"more than {count(rules.max_failed_catch, 'failed catch trial')}"
         )
     if rules.require_played:
-        said.append("a rating of a clip that had not played to its end")
+        said.append("an answer given before the clip had played to its end")
     if rules.min_median_rt_ms is not None:
         said.append(f"a median response time below {fmt_num(rules.min_median_rt_ms, 0)} ms")
     if rules.zero_variance:

@@ -80,6 +80,11 @@ def _family(rows: list[dict]) -> dict[tuple, list[dict]]:
     return families
 
 
+def _by(row: dict) -> list[str]:
+    """A simple effect's 'smile_type=posed, character=KB' as its parts."""
+    return [part.strip() for part in str(row.get("by") or "").split(",") if "=" in part]
+
+
 def _error_model(meta: dict) -> str:
     model = meta.get("posthoc_model")
     if model == "mixed":
@@ -97,7 +102,8 @@ def comparisons(result: dict) -> list[Block]:
     for (effect, simple), rows in _family(result["posthoc"]).items():
         adjust = ADJUSTMENTS.get(rows[0]["adjust"], rows[0]["adjust"])
         what = effect.replace(":", " × ")
-        within = " within each level of the other factors (simple effects)" if simple else ""
+        others = listed(sorted({part.split("=")[0] for row in rows for part in _by(row)}))
+        within = f" within each level of {others} (simple effects)" if simple else ""
         out.append(
             Block(
                 "p",
@@ -166,7 +172,7 @@ def results_section(facts: Facts, result: dict[str, Any]) -> list[Block]:
             " ".join(str(row[key]) for key in ("group", "var1") if row.get(key))
             + f" σ² = {apa.fmt_num(row.get('vcov'))}"
             for row in variance
-            if row.get("var2") is None
+            if not row.get("var2")  # a variance, not a covariance
         ]
         out.append(Block("p", f"Random-effect variances: {'; '.join(parts)}."))
     out += comparisons(result)
@@ -183,11 +189,15 @@ def plan_text(facts: Facts, result: dict[str, Any]) -> str:
     meta = result.get("meta", {})
     if meta.get("model") == "mixed":
         terms = meta.get("random") or []
+        intercepts = [t for t in terms if "|" not in t]
+        slopes = [t for t in terms if "|" in t]
+        random = [f"random intercepts for {listed(intercepts)}"] if intercepts else []
+        random += [f"random slopes {listed(slopes)}"] if slopes else []
         text = (
             f"A linear mixed model of every trial's {meta.get('dv')} (REML, as lme4's lmer), "
-            f"with random terms {listed(terms)}, tested each effect with a type 3 F test and "
-            f"{DDF.get(meta.get('ddf') or '', 'Satterthwaite')} denominator degrees of "
-            "freedom (as lmerTest)."
+            f"with {' and '.join(random) or 'no random terms'}, tested each effect with a "
+            f"type 3 F test and {DDF.get(meta.get('ddf') or '', 'Satterthwaite')} "
+            "denominator degrees of freedom (as lmerTest)."
         )
     elif meta.get("error") == "pooled":
         text = (
@@ -241,8 +251,9 @@ def choice_plan(facts: Facts) -> str:
             f"{apa.fmt_num(options.get('guess', 0))}, lapse "
             f"{apa.fmt_num(options.get('lapse', 0))}) "
             f"was fitted by maximum likelihood to the choices {per}, and to every participant's "
-            "choices pooled; its threshold is the x where either answer is as likely, with a "
-            "95 % parametric-bootstrap interval."
+            "choices pooled. The threshold is the function's location (the x where P(yes) = "
+            ".50 when guess and lapse are 0), with 95 % percentile intervals from a bootstrap "
+            "over trials (per participant) and over participants (pooled)."
         )
     if design.pairs is not None:
         text += (
@@ -250,6 +261,15 @@ def choice_plan(facts: Facts) -> str:
             "correction), and a Bradley–Terry model scaled the stimuli."
         )
     return text
+
+
+def _in_design_order(facts: Facts, frame, key: str):
+    """The rows in the order of the design's levels of ``key`` (a factor), else as they are."""
+    factor = facts.design.factor(key)
+    if factor is None or key not in frame.columns:
+        return frame
+    rank = {level: i for i, level in enumerate(factor.levels)}
+    return frame.sort_values(key, key=lambda s: s.astype(str).map(rank), kind="stable")
 
 
 def choice_results(facts: Facts, result: dict[str, Any]) -> list[Block]:
@@ -266,8 +286,8 @@ def choice_results(facts: Facts, result: dict[str, Any]) -> list[Block]:
     estimates = result.get("estimates")
     if estimates is not None:
         key = result.get("key") or "procedure"
-        pooled = estimates[estimates["participant"] == "pooled"]
-        people = estimates[estimates["participant"] != "pooled"]
+        pooled = _in_design_order(facts, estimates[estimates["participant"] == "pooled"], key)
+        people = _in_design_order(facts, estimates[estimates["participant"] != "pooled"], key)
         lines = [
             f"{key} {row[key]}: threshold = {apa.fmt_num(row['threshold'])}, 95 % CI "
             f"[{apa.fmt_num(row['threshold_ci_low'])}, {apa.fmt_num(row['threshold_ci_high'])}], "

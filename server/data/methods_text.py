@@ -114,14 +114,16 @@ def participants(facts: Facts, result: dict[str, Any]) -> list[Block]:
         text += f" {count(facts.pilots, 'pilot session')} {_are(facts.pilots)} not counted."
     if facts.devices:
         kinds = {"desktop": "a desktop or laptop computer", "touch": "a touch device"}
-        used = [f"{kinds.get(kind, kind)} (n = {n})" for kind, n in sorted(facts.devices.items())]
-        text += f" Completed sessions were run on {listed(used)}."
+        used = [
+            f"{kinds[kind]} (n = {n})" for kind, n in sorted(facts.devices.items()) if kind in kinds
+        ]
+        text += f" Completed sessions were run on {listed(used)}." if used else ""
     out = [Block("p", text)]
     if facts.simulated:
         out.append(
             Block(
                 "note",
-                f"{count(facts.simulated, 'session')} of these {_are(facts.simulated)} "
+                f"{facts.simulated} of these sessions {_are(facts.simulated)} "
                 "simulated participants (perceptlab simulate): these figures describe a "
                 "simulation, not people.",
             )
@@ -219,11 +221,15 @@ def stimuli(facts: Facts) -> list[Block]:
         characters = _makes(design, "character") or [
             defaults[m] for m in _makes(design, "model") if m in defaults
         ]
-        text += f", on the character{'s' if len(characters) > 1 else ''} " + (
+        text += f", showing the character{'s' if len(characters) > 1 else ''} " + (
             f"{listed(characters)}." if characters else "."
         )
     text += f" Each clip was {clips.width} × {clips.height} pixels at {clips.fps} frames per second"
-    text += _durations(facts) + "."
+    durations = _durations(facts)
+    text += durations + "."
+    settings = make_settings(design)
+    if settings:
+        text += f" Their settings in the design's make columns: {settings}."
     if design.calibration is not None:
         text += (
             f" Clips were shown {fmt_num(design.calibration.clip_width_cm)} cm wide on every "
@@ -231,6 +237,10 @@ def stimuli(facts: Facts) -> list[Block]:
             "on the screen."
         )
     out = [Block("p", text)]
+    if not durations and design.adaptive is None:
+        out.append(
+            Block("note", "give the clips' durations (their files were not found to measure).")
+        )
     extra = []
     if design.practice.stimuli:
         extra.append(
@@ -267,6 +277,36 @@ def _durations(facts: Facts) -> str:
     return ""
 
 
+# said in their own sentence (what the clips are, the renderer, the character) or by the design
+SAID = {"model", "render", "character"}
+
+
+def make_settings(design: Design) -> str:
+    """The make keys of the main clips not said otherwise: 'head_motion with; actor KB or
+    SD; sample 1 to 3', constant ones first (how the clips were made, to be checked)."""
+    factors = {factor.name for factor in design.factors}
+    keys = [k for stimulus in design.stimuli for k in stimulus.make if k not in SAID | factors]
+    constant, varying = [], []
+    for key in dict.fromkeys(keys):
+        values = _makes(design, key)
+        if len(values) == 1:
+            constant.append(f"{key} {values[0]}")
+        elif all(_is_number(v) for v in values):
+            numbers = sorted(float(v) for v in values)
+            varying.append(f"{key} {fmt_num(numbers[0], 0)} to {fmt_num(numbers[-1], 0)}")
+        else:
+            varying.append(f"{key} {' or '.join(values)}")
+    return "; ".join(constant + varying)
+
+
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
 def statistics_mean(values: list[float]) -> float:
     return sum(values) / len(values)
 
@@ -288,6 +328,11 @@ def _adaptive_stimuli(design: Design, what: str) -> str:
             if procedure.method == "staircase"
             else "QUEST+"
         )
+        stop = procedure.stop
+        until = [f"{stop.reversals} reversals"] if getattr(stop, "reversals", None) else []
+        until += [f"posterior SD {fmt_num(stop.sd)}"] if getattr(stop, "sd", None) else []
+        until.append(f"{stop.trials} trials")
+        rule += f", stopping at {' or '.join(until)}"
         levels = ", ".join(f"{k} = {v}" for k, v in procedure.levels.items())
         lines.append(
             f"{procedure.name} ({levels + '; ' if levels else ''}{rule}; "

@@ -46,7 +46,9 @@ def _mean(design: Design, levels: dict[str, str]) -> float:
         return RatingModel.of(design).mean(levels)
     low, high = design.first_scale.bounds
     first = design.within[0]
-    return (low + high) / 2 + (0.2 * (high - low) if levels.get(first.name) == first.levels[0] else 0)
+    return (low + high) / 2 + (
+        0.2 * (high - low) if levels.get(first.name) == first.levels[0] else 0
+    )
 
 
 def store_study(url: str, name: str, participants: int | None = None, seed: int = 3) -> Design:
