@@ -19,6 +19,7 @@ from datetime import UTC, datetime, timedelta
 
 import pytest
 from helpers.paths import EXPERIMENTS
+from perceptlab.analysis.report import apa
 from perceptlab.analysis.report.text import to_text
 from perceptlab.server.data.methods import analysed, gathered, methods_text, written
 from perceptlab.server.design.loading import load_design
@@ -176,6 +177,18 @@ def check_tests(text: str, result: dict) -> None:
         assert (" × ".join(name) if len(name) > 1 else f"main effect of {name[0]}") in results
 
 
+def check_report_lines(text: str, result: dict) -> None:
+    """Each test as the report's text prints it (after "effect: ", before its note) is in
+    the Results as it is."""
+    report = to_text(result)
+    results = text.partition("# Results")[2].replace("*", "")
+    for row in result["anova"]:
+        line = next(line for line in report.splitlines() if line.startswith(row["effect"] + ": "))
+        assert line.split(": ", 1)[1].split(" (")[0] in results, line
+    for row in result["posthoc"]:
+        assert f"- {apa.posthoc_line(row)}" in results.splitlines()
+
+
 def check_comparisons(text: str, result: dict) -> None:
     """Every post hoc and planned contrast, each number at its printed rounding."""
     printed = [m.groupdict() for m in COMPARISON.finditer(text.replace("*", ""))]
@@ -229,11 +242,7 @@ def test_the_demo_s_method_and_results_carry_the_report_s_numbers(url):
     check_comparisons(text, result)
     check_means(text, result, design)
     check_participants(text, result, design.target_participants)
-    # the same lines as the report's text (the report prints them after "effect: ")
-    report = to_text(result)
-    for row in result["anova"]:
-        line = next(line for line in report.splitlines() if line.startswith(row["effect"] + ": "))
-        assert line.split(": ", 1)[1].split(" (")[0] in text.replace("*", "")
+    check_report_lines(text, result)
     # what was run: the scale's anchors, the clips, self-initiation, no breaks, the plan
     assert "7-point scale (1 = very unnatural, 4 = neutral, 7 = very natural)" in text
     assert "18 clips" in text and "3 clips per combination" in text
@@ -273,6 +282,7 @@ def test_the_thesis_designs_method_and_results_carry_the_report_s_numbers(url, n
     check_comparisons(text, result)
     check_means(text, result, design)
     check_participants(text, result, design.target_participants)
+    check_report_lines(text, result)
     if name == "smile-linearity-head":
         assert "pooled participant × cell error term" in text
         assert "slider from 0 (not genuine) to 100 (genuine)" in text
@@ -284,3 +294,16 @@ def test_the_thesis_designs_method_and_results_carry_the_report_s_numbers(url, n
     if name == "blink-profiles":
         assert "13.64 cm wide" in text and "blocks by character" in text
         assert "shown 2 times" in text
+
+
+def test_a_locked_plan_is_said_preregistered_and_followed(url):
+    from perceptlab.server.planning.lock import lock
+
+    store_study(url, "demo", participants=6)
+    with make_sessionmaker(make_engine(url))() as session:
+        entry = lock(session, "demo")
+        text = methods_text(session, "demo")
+    plan = text.partition("## Analysis plan")[2].partition("# Results")[0]
+    assert f"preregistered (lock {entry.sha256[:12]}, " in plan
+    assert "design version 1); the analysis reported here follows it." in plan
+    assert "not preregistered" not in text
