@@ -14,11 +14,13 @@ rounds with one IntegerField). Each platform gets a new database on PostgreSQL a
 with one worker, psiTurk's gunicorn with one (gevent) worker, `otree prodserver` (one uvicorn
 process, plus the timeout worker it starts beside it, counted with it).
 
-The client is one asyncio httpx client in this process: C participants in flight, each doing
-its platform's real participant protocol (bench/peers/protocols.py) from its start through 48
-trials with no think time, a new participant taking the place of each one that finishes. The
-platforms take turns in rounds of `--seconds` (the order rotating), so each sees the same
-background load; a warm-up of a few seconds each goes first and is not counted. CPU is read
+The client is one asyncio httpx client in this process: C participants in flight per platform,
+each doing its platform's real participant protocol (bench/peers/protocols.py) from its start
+through 48 trials with no think time, a new participant taking the place of each one that
+finishes. The platforms take turns in rounds of `--seconds` (the order rotating), so each sees
+the same background load; between its rounds a platform's participants wait where they are and
+go on in its next round (a round is a stretch of a running study, not C simultaneous starts).
+A warm-up of a few seconds each goes first and is not counted. CPU is read
 from /proc: the server's process group, and PostgreSQL's backends serving its database.
 Afterwards every trial is counted in each database: the run fails unless each acknowledged
 trial is stored exactly once.
@@ -44,7 +46,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 sys.path.insert(0, str(Path(__file__).resolve().parent / "peers"))
 
 from harness import ServerProcess, cpu_of, design_folder, free_port  # noqa: E402
-from protocols import USER_AGENT, Tally, otree, perceptlab, psiturk  # noqa: E402
+from protocols import USER_AGENT, Gate, Tally, otree, perceptlab, psiturk  # noqa: E402
 from sqlalchemy import create_engine, text  # noqa: E402
 from tables import report  # noqa: E402
 
@@ -102,6 +104,7 @@ class Peer:
         self.server: ServerProcess | None = None
         self.join_codes: list[str] = []
         self.sockets = True  # oTree's pages open their websocket
+        self.events = True  # perceptlab's page sends a `played` event per trial
 
     def create_database(self) -> None:
         with create_engine(ADMIN, isolation_level="AUTOCOMMIT").connect() as connection:
@@ -215,35 +218,39 @@ class Peer:
         return {"stored": stored, "duplicated": stored - distinct}
 
 
-async def run_round(
-    peer: Peer, transport: httpx.AsyncHTTPTransport, concurrency: int, seconds: float
-) -> dict:
-    """C participants in flight for `seconds` on one platform: its figures for the round."""
-    tally, errors = Tally(), []
-    join = peer.join_codes[-1] if peer.platform == "otree" else None
-    sockets = peer.sockets
-    protocol = {"perceptlab": perceptlab, "psiturk": psiturk, "otree": otree}[peer.platform]
+async def participants(
+    peer: Peer, gate: Gate, transport: httpx.AsyncHTTPTransport, errors: list[str]
+) -> None:
+    """One place in flight: a participant after another, each through its platform's protocol,
+    until cancelled or an error (which fails the run)."""
+    while not errors:
+        # A participant's own client (its cookies: oTree's join link remembers a browser), over
+        # the connections all of them share.
+        client = httpx.AsyncClient(
+            transport=transport, base_url=peer.url, timeout=120, headers={"User-Agent": USER_AGENT}
+        )
+        try:
+            if peer.platform == "otree":
+                await otree(client, gate, lambda: peer.join_codes[-1], socket=peer.sockets)
+            elif peer.platform == "perceptlab":
+                await perceptlab(client, gate, events=peer.events)
+            else:
+                await psiturk(client, gate)
+        except asyncio.CancelledError:
+            raise
+        except Exception as error:  # noqa: BLE001 - reported, and the run fails
+            errors.append(f"{type(error).__name__}: {error}")
 
-    async def worker(stop_at: float) -> None:
-        while time.perf_counter() < stop_at and not errors:
-            # A participant's own client (its cookies: oTree's join link remembers a browser),
-            # over the connections all of them share.
-            client = httpx.AsyncClient(
-                transport=transport, base_url=peer.url, timeout=120,
-                headers={"User-Agent": USER_AGENT},
-            )  # fmt: skip
-            try:
-                if join:
-                    await protocol(client, tally, stop_at, join, socket=sockets)
-                else:
-                    await protocol(client, tally, stop_at)
-            except Exception as error:  # noqa: BLE001 - reported, and the run fails
-                errors.append(f"{type(error).__name__}: {error}")
 
+async def run_round(peer: Peer, gate: Gate, seconds: float, errors: list[str]) -> dict:
+    """Open the platform's gate for `seconds`, then wait for the steps in flight: its figures."""
+    tally = gate.tally = Tally()
     cpu, db, client_cpu = peer.server_cpu(), peer.database_cpu(), time.process_time()
     started = time.perf_counter()
-    stop_at = started + seconds
-    await asyncio.gather(*(worker(stop_at) for _ in range(concurrency)))
+    gate.open.set()
+    await asyncio.sleep(seconds)
+    gate.open.clear()
+    await gate.idle.wait()
     elapsed = time.perf_counter() - started
     return {
         "elapsed_s": elapsed,
@@ -261,25 +268,33 @@ async def run_round(
 
 
 def otree_participants(concurrency: int, seconds: float, rate: float) -> int:
-    """Enough participants for one round at `rate` trials/s (each started one takes one)."""
+    """Enough new participants for one round at `rate` trials/s."""
     return concurrency + int(1.5 * rate * seconds / 48) + 10
 
 
 async def measure(peers: dict[str, Peer], args: argparse.Namespace) -> dict:
+    """For each concurrency: C places in flight per platform, the platforms taking turns."""
     results: dict = {}
     for concurrency in args.concurrency:
         limits = httpx.Limits(max_connections=concurrency, max_keepalive_connections=concurrency)
         transports = {name: httpx.AsyncHTTPTransport(limits=limits) for name in peers}
+        gates = {name: Gate() for name in peers}
+        errors: dict[str, list[str]] = {name: [] for name in peers}
+        tasks = [
+            asyncio.create_task(participants(peer, gates[name], transports[name], errors[name]))
+            for name, peer in peers.items()
+            for _ in range(concurrency)
+        ]
         rates = {"otree": 60.0}
         names = list(peers)
         for round_ in range(-1, args.rounds):  # -1: the warm-up
             order = names[round_ % len(names) :] + names[: round_ % len(names)]
             for name in order:
                 seconds = WARMUP_S if round_ < 0 else args.seconds
-                if name == "otree":
+                if name == "otree":  # its participants exist before they arrive
                     wanted = otree_participants(concurrency, seconds, rates["otree"])
                     peers[name].join_codes.append(peers[name].new_otree_session(wanted))
-                figures = await run_round(peers[name], transports[name], concurrency, seconds)
+                figures = await run_round(peers[name], gates[name], seconds, errors[name])
                 figures["order"] = order.index(name)
                 rates[name] = figures["trials"] / figures["elapsed_s"]
                 print(
@@ -291,6 +306,9 @@ async def measure(peers: dict[str, Peer], args: argparse.Namespace) -> dict:
                 key = (name, concurrency)
                 results.setdefault(key, {"rounds": [], "warmup": []})
                 results[key]["warmup" if round_ < 0 else "rounds"].append(figures)
+        for task in tasks:
+            task.cancel()
+        await asyncio.gather(*tasks, return_exceptions=True)
         for transport in transports.values():
             await transport.aclose()
     return results
@@ -308,6 +326,11 @@ def main() -> int:
         action="store_true",
         help="leave out the websocket each oTree page opens while it is shown",
     )
+    parser.add_argument(
+        "--perceptlab-without-events",
+        action="store_true",
+        help="leave out the `played` event perceptlab's page sends before each answer",
+    )
     args = parser.parse_args()
     args.concurrency = [int(c) for c in args.concurrency.split(",")]
     only = [name for name in args.only.split(",") if name]
@@ -321,6 +344,7 @@ def main() -> int:
         peers = {name: Peer(name, Path(tmp), suffix) for name in PLATFORMS if name in only}
         for peer in peers.values():
             peer.sockets = not args.otree_without_socket
+            peer.events = not args.perceptlab_without_events
         try:
             for peer in peers.values():
                 peer.create_database()

@@ -1,14 +1,17 @@
 """What each platform's participant page sends, as one simulated participant of bench/peers.py.
 
-Each protocol is an async function `(client, base, tally, stop_at)` that starts one participant
-and answers up to 48 trials with no think time, stopping after the trial in flight once the
-round's time is up. `tally` collects the latencies (ms) of the start and of every trial and the
-number of trials the server acknowledged as stored. A trial's latency is the time of the
-requests its page sends for it, one after another, as a browser would.
+Each protocol is an async function `(client, gate)` that starts one participant and answers its
+48 trials with no think time. Each step (the start, a trial, the completion) goes through the
+`gate`: it waits while its platform's round is not on (so a participant in the middle of its
+trials goes on in the platform's next round, as participants of a running study do), and
+counts into the round it ran in: the latency (ms) of the start and of every trial, and the
+trials the server acknowledged as stored. A trial's latency is the time of the requests its
+page sends for it, one after another, as a browser would.
 
-- perceptlab (web/static): the start (POST /api/e/{slug}/participants) and the page's first
-  heartbeat; per trial, the `played` event the clip's end sends and the answer (the outbox
-  sends them in this order, one at a time); the completion after the last.
+- perceptlab (web/static): the page (/e/{slug}), the start (POST /api/e/{slug}/participants)
+  and the page's first heartbeat; per trial, the `played` event the clip's end sends and the
+  answer (the outbox sends them in this order, one at a time; `events=False` leaves the event
+  out); the completion after the last.
 - psiTurk 3.3.1 (psiturk.js, psiturk/experiment.py): the ad, the consent, /exp (which creates the
   participant), the task data's fetch (GET /sync/<uniqueid>), startTask's save and /inexp; per
   trial `recordTrialData` then `saveData`, i.e. a PUT of the whole task data (every trial so
@@ -23,10 +26,12 @@ requests its page sends for it, one after another, as a browser would.
 
 from __future__ import annotations
 
+import asyncio
 import html
 import re
 import time
 import uuid
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
 
@@ -53,6 +58,29 @@ class Tally:
     completed: int = 0
 
 
+class Gate:
+    """A platform's turn: steps enter while it is open and count into its round's tally; once it
+    closes, `idle` is set when the steps in flight have ended."""
+
+    def __init__(self) -> None:
+        self.open = asyncio.Event()
+        self.idle = asyncio.Event()
+        self.idle.set()
+        self.busy = 0
+        self.tally = Tally()
+
+    async def __aenter__(self) -> Tally:
+        await self.open.wait()
+        self.busy += 1
+        self.idle.clear()
+        return self.tally
+
+    async def __aexit__(self, *_exc: object) -> None:
+        self.busy -= 1
+        if self.busy == 0:
+            self.idle.set()
+
+
 class Refused(RuntimeError):
     """A reply the real page would not go on from."""
 
@@ -67,22 +95,24 @@ def _now() -> str:
     return datetime.now(UTC).isoformat().replace("+00:00", "Z")
 
 
-async def perceptlab(client: httpx.AsyncClient, tally: Tally, stop_at: float) -> None:
-    started = time.perf_counter()
-    body = {"client_id": uuid.uuid4().hex, "resume_secret": uuid.uuid4().hex + uuid.uuid4().hex}
-    state = _check(await client.post(f"/api/e/{SLUG}/participants", json=body), "start").json()
-    token = state["token"]
-    _check(await client.post(f"/api/participants/{token}/heartbeat"), "heartbeat")
-    tally.starts_ms.append((time.perf_counter() - started) * 1000)
-    tally.participants += 1
-    for trial in sorted(state["trials"], key=lambda each: each["index"]):
-        if time.perf_counter() >= stop_at:
-            return
-        index = trial["index"]
+def _since(started: float) -> float:
+    return (time.perf_counter() - started) * 1000
+
+
+async def perceptlab(client: httpx.AsyncClient, gate: Gate, events: bool = True) -> None:
+    async with gate as tally:
         started = time.perf_counter()
-        event = {"kind": "played", "detail": {"plays": 1}, "trial_index": index,
-                 "client_time": _now()}  # fmt: skip
-        _check(await client.post(f"/api/participants/{token}/events", json=event), "event")
+        _check(await client.get(f"/e/{SLUG}"), "page")
+        body = {"client_id": uuid.uuid4().hex, "resume_secret": uuid.uuid4().hex * 2}
+        reply = await client.post(f"/api/e/{SLUG}/participants", json=body)
+        state = _check(reply, "start").json()
+        token = state["token"]
+        _check(await client.post(f"/api/participants/{token}/heartbeat"), "heartbeat")
+        tally.starts_ms.append(_since(started))
+        tally.participants += 1
+    for trial in sorted(state["trials"], key=lambda each: each["index"]):
+        index = trial["index"]
+        event = {"kind": "played", "detail": {"plays": 1}, "trial_index": index}
         answer = {
             "trial_index": index,
             "value": 50.0,
@@ -91,33 +121,38 @@ async def perceptlab(client: httpx.AsyncClient, tally: Tally, stop_at: float) ->
             "idempotency_key": uuid.uuid4().hex,
             "play_delay_ms": 41.0,
             "dropped_frames": 0,
-            "shown_at": _now(),
-            "rating_enabled_at": _now(),
-            "responded_at": _now(),
         }
-        reply = await client.post(f"/api/participants/{token}/responses", json=answer)
-        if _check(reply, "answer").json().get("duplicate"):
-            raise Refused(f"answer {index} was taken for a repeat")
-        tally.trials_ms.append((time.perf_counter() - started) * 1000)
-        tally.stored += 1
-    _check(await client.post(f"/api/participants/{token}/complete"), "complete")
-    tally.completed += 1
+        async with gate as tally:
+            started = time.perf_counter()
+            if events:
+                event["client_time"] = _now()
+                reply = await client.post(f"/api/participants/{token}/events", json=event)
+                _check(reply, "event")
+            answer |= {"shown_at": _now(), "rating_enabled_at": _now(), "responded_at": _now()}
+            reply = await client.post(f"/api/participants/{token}/responses", json=answer)
+            if _check(reply, "answer").json().get("duplicate"):
+                raise Refused(f"answer {index} was taken for a repeat")
+            tally.trials_ms.append(_since(started))
+            tally.stored += 1
+    async with gate as tally:
+        _check(await client.post(f"/api/participants/{token}/complete"), "complete")
+        tally.completed += 1
 
 
-async def psiturk(client: httpx.AsyncClient, tally: Tally, stop_at: float) -> None:
+async def psiturk(client: httpx.AsyncClient, gate: Gate) -> None:
     worker, assignment = f"W{uuid.uuid4().hex[:13]}", f"A{uuid.uuid4().hex[:29]}"
     ids = {"hitId": "PEERSBENCH", "assignmentId": assignment, "workerId": worker, "mode": "live"}
     uid = f"{worker}:{assignment}"
-    started = time.perf_counter()
-    _check(await client.get("/ad", params=ids), "ad")
-    _check(await client.get("/consent", params=ids), "consent")
-    page = _check(await client.get("/exp", params=ids), "exp").text
-    if f'"{uid}"' not in page:
-        raise Refused("/exp did not give the participant's uniqueId")
-    task = _check(await client.get(f"/sync/{uid}"), "fetch").json()
-    now_ms = int(time.time() * 1000)
-    task.update(
-        {
+    async with gate as tally:
+        started = time.perf_counter()
+        _check(await client.get("/ad", params=ids), "ad")
+        _check(await client.get("/consent", params=ids), "consent")
+        page = _check(await client.get("/exp", params=ids), "exp").text
+        if f'"{uid}"' not in page:
+            raise Refused("/exp did not give the participant's uniqueId")
+        task = _check(await client.get(f"/sync/{uid}"), "fetch").json()
+        now_ms = int(time.time() * 1000)
+        task |= {
             "id": uid,
             "currenttrial": 0,
             "data": [],
@@ -134,37 +169,37 @@ async def psiturk(client: httpx.AsyncClient, tally: Tally, stop_at: float) -> No
             "useragent": USER_AGENT,
             "mode": "live",
         }
-    )
-    _check(await client.put(f"/sync/{uid}", json=task), "save")  # startTask: saveData, inexp
-    _check(await client.post("/inexp", data={"uniqueId": uid}), "inexp")
-    tally.starts_ms.append((time.perf_counter() - started) * 1000)
-    tally.participants += 1
+        _check(await client.put(f"/sync/{uid}", json=task), "save")  # startTask: saveData, inexp
+        _check(await client.post("/inexp", data={"uniqueId": uid}), "inexp")
+        tally.starts_ms.append(_since(started))
+        tally.participants += 1
     for index in range(TRIALS):
-        if time.perf_counter() >= stop_at:
-            return
-        started = time.perf_counter()
-        trialdata = {
-            "phase": "TEST",
-            "trial_index": index,
-            "stimulus": "posed.mp4",
-            "rating": 50,
-            "rt": 812.5,
-            "plays": 1,
-        }
-        task["data"].append(
-            {
-                "uniqueid": uid,
-                "current_trial": task["currenttrial"],
-                "dateTime": int(time.time() * 1000),
-                "trialdata": trialdata,
+        async with gate as tally:
+            started = time.perf_counter()
+            trialdata = {
+                "phase": "TEST",
+                "trial_index": index,
+                "stimulus": "posed.mp4",
+                "rating": 50,
+                "rt": 812.5,
+                "plays": 1,
             }
-        )
-        task["currenttrial"] += 1
-        _check(await client.put(f"/sync/{uid}", json=task), "save")
-        tally.trials_ms.append((time.perf_counter() - started) * 1000)
-        tally.stored += 1
-    _check(await client.get("/complete", params={"uniqueId": uid, "mode": "live"}), "complete")
-    tally.completed += 1
+            task["data"].append(
+                {
+                    "uniqueid": uid,
+                    "current_trial": task["currenttrial"],
+                    "dateTime": int(time.time() * 1000),
+                    "trialdata": trialdata,
+                }
+            )
+            task["currenttrial"] += 1
+            _check(await client.put(f"/sync/{uid}", json=task), "save")
+            tally.trials_ms.append(_since(started))
+            tally.stored += 1
+    async with gate as tally:
+        params = {"uniqueId": uid, "mode": "live"}
+        _check(await client.get("/complete", params=params), "complete")
+        tally.completed += 1
 
 
 SOCKET_URL = re.compile(r'data-socket-url="([^"]+)"')
@@ -180,39 +215,36 @@ async def _page_socket(page: httpx.Response) -> ClientConnection:
 
 
 async def otree(
-    client: httpx.AsyncClient,
-    tally: Tally,
-    stop_at: float,
-    join_code: str,
-    socket: bool = True,
+    client: httpx.AsyncClient, gate: Gate, join_code: Callable[[], str], socket: bool = True
 ) -> None:
-    started = time.perf_counter()
-    page = _check(await client.get(f"/join/{join_code}", follow_redirects=True), "join")
-    if "/ratings/Rate/1" not in page.url.path:
-        raise Refused(f"/join led to {page.url} (no participant left in the session?)")
-    shown = await _page_socket(page) if socket else None
-    tally.starts_ms.append((time.perf_counter() - started) * 1000)
-    tally.participants += 1
+    async with gate as tally:
+        started = time.perf_counter()
+        page = _check(await client.get(f"/join/{join_code()}", follow_redirects=True), "join")
+        if "/ratings/Rate/1" not in page.url.path:
+            raise Refused(f"/join led to {page.url} (no participant left in the session?)")
+        shown = await _page_socket(page) if socket else None
+        tally.starts_ms.append(_since(started))
+        tally.participants += 1
     try:
         for index in range(TRIALS):
-            if time.perf_counter() >= stop_at:
-                return
-            started = time.perf_counter()
-            page = _check(
-                await client.post(page.url.path, data={"rating": "50"}, follow_redirects=True),
-                "submit",
-            )
-            if shown is not None:  # the browser has left the page: its socket closes
-                await shown.close()
-                shown = None
-            following = f"/ratings/Rate/{index + 2}" if index + 1 < TRIALS else "/OutOfRange"
-            if following not in page.url.path:  # a form refused is the same page again
-                raise Refused(f"round {index + 1}: the submit led to {page.url}")
-            if socket and index + 1 < TRIALS:
-                shown = await _page_socket(page)
-            tally.trials_ms.append((time.perf_counter() - started) * 1000)
-            tally.stored += 1
-        tally.completed += 1
+            async with gate as tally:
+                started = time.perf_counter()
+                reply = await client.post(
+                    page.url.path, data={"rating": "50"}, follow_redirects=True
+                )
+                page = _check(reply, "submit")
+                if shown is not None:  # the browser has left the page: its socket closes
+                    await shown.close()
+                    shown = None
+                last = index + 1 == TRIALS
+                following = "/OutOfRange" if last else f"/ratings/Rate/{index + 2}"
+                if following not in page.url.path:  # a form refused is the same page again
+                    raise Refused(f"round {index + 1}: the submit led to {page.url}")
+                if socket and not last:
+                    shown = await _page_socket(page)
+                tally.trials_ms.append(_since(started))
+                tally.stored += 1
+                tally.completed += last
     finally:
         if shown is not None:
             await shown.close()

@@ -21,6 +21,10 @@ def quantile(values: list[float], q: float) -> float:
     return ordered[low] + (ordered[high] - ordered[low]) * (position - low)
 
 
+def ms(value: float, digits: int = 1) -> str:
+    return "-" if value != value else f"{value:.{digits}f}"  # NaN: none in that round
+
+
 def rate(figures: dict) -> float:
     return figures["trials"] / figures["elapsed_s"]
 
@@ -50,8 +54,9 @@ def _round_line(name: str, concurrency: int, number: int, figures: dict) -> str:
         f"| {NAMES[name]} | {concurrency} | {number} | {figures['order'] + 1} | "
         f"{rate(figures):.1f} | {1000 * figures['server_cpu_s'] / trials:.2f} | "
         f"{1000 * figures['database_cpu_s'] / trials:.2f} | "
-        f"{quantile(figures['starts_ms'], 0.5):.0f} | {quantile(figures['trials_ms'], 0.5):.1f} | "
-        f"{quantile(figures['trials_ms'], 0.99):.1f} | {figures['load_average']:.1f} |"
+        f"{ms(quantile(figures['starts_ms'], 0.5), 0)} | "
+        f"{ms(quantile(figures['trials_ms'], 0.5))} | {ms(quantile(figures['trials_ms'], 0.99))} | "
+        f"{figures['load_average']:.1f} |"
     )
 
 
@@ -85,7 +90,7 @@ def report(
         lines.append(
             f"| {NAMES[name]} | {concurrency} | {s['trials_per_s']:.1f} | {shown} | "
             f"{s['server_cpu_ms_per_trial']:.2f} | {s['database_cpu_ms_per_trial']:.2f} | "
-            f"{s['client_cpu_ms_per_trial']:.2f} | {s['start_p50_ms']:.0f} | "
+            f"{s['client_cpu_ms_per_trial']:.2f} | {ms(s['start_p50_ms'], 0)} | "
             f"{s['trial_p50_ms']:.1f} | {s['trial_p99_ms']:.1f} | "
             f"{s['participants']} ({s['completed']}) |"
         )
