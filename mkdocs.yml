@@ -91,6 +91,7 @@ nav:
       - Consent, withdrawal, erasure: how-to/withdrawal.md
       - Simulate and plan N: how-to/power.md
       - Preregister: how-to/preregister.md
+      - Method and Results sections: how-to/methods-section.md
       - Export (tidy, Psych-DS): how-to/psych-ds.md
       - The analysis as a library: how-to/analysis-library.md
       - Tests and benchmarks: how-to/tests.md
