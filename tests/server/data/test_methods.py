@@ -307,3 +307,34 @@ def test_a_locked_plan_is_said_preregistered_and_followed(url):
     assert f"preregistered (lock {entry.sha256[:12]}, " in plan
     assert "design version 1); the analysis reported here follows it." in plan
     assert "not preregistered" not in text
+
+
+def _command(monkeypatch, url: str, *argv: str):
+    """`perceptlab methods ARGV` as its module defines it, on the database at `url`."""
+    import argparse
+
+    from perceptlab.server.cli.methods import add_methods
+    from perceptlab.server.config import get_settings
+
+    monkeypatch.setenv("PERCEPTLAB_DATABASE_URL", url)
+    get_settings.cache_clear()
+    parser = argparse.ArgumentParser(prog="perceptlab methods")
+    add_methods(parser)
+    args = parser.parse_args(argv)
+    try:
+        return args.run(args)
+    finally:
+        get_settings.cache_clear()
+
+
+def test_the_command_writes_the_text_and_names_what_is_missing(url, monkeypatch, capsys, tmp_path):
+    with pytest.raises(ValueError, match="no experiment 'demo'"):
+        _command(monkeypatch, url, "demo")
+    store_study(url, "demo", participants=5)
+    assert _command(monkeypatch, url, "demo", "--format", "tex") == 0
+    out = capsys.readouterr()
+    assert out.out.startswith("\\section{How natural is this blink?}\n\n\\section{Method}")
+    target = tmp_path / "methods.md"
+    assert _command(monkeypatch, url, "demo", "-o", str(target)) == 0
+    assert f"wrote {target}" in capsys.readouterr().err
+    assert "The analysis includes 5 participants" in target.read_text(encoding="utf-8")
