@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import numpy as np
+from perceptlab.analysis._distributions import t_ppf, t_sf
 from perceptlab.analysis.options import ADJUSTMENTS, P_ADJUSTMENTS
-from scipy import stats
 
 
 def adjust_family(
@@ -25,9 +25,12 @@ def adjust_family(
     """
     m = len(t)
     with np.errstate(invalid="ignore"):
-        # np.asarray: scipy's stubs give float | ndarray; arrays in, the same arrays out
-        p = np.asarray(2 * stats.t.sf(np.abs(t), df))
+        p = np.asarray(2 * t_sf(np.abs(t), df))
     if adjust == "tukey":
+        # the studentized range has no closed form in scipy.special: scipy.stats integrates
+        # it, and its import (about 1.5 s of CPU) is paid only by an analysis asking for Tukey
+        from scipy import stats
+
         with np.errstate(invalid="ignore"):
             p_adj = stats.studentized_range.sf(np.abs(t) * np.sqrt(2), k, df)
             # the quantile is a root search: once per distinct df
@@ -37,10 +40,10 @@ def adjust_family(
         return p, np.clip(p_adj, 0, 1), crit
     if adjust == "sidak":
         level = (1 - alpha) ** (1 / m)
-        return p, 1 - (1 - p) ** m, np.asarray(stats.t.ppf(1 - (1 - level) / 2, df))
+        return p, 1 - (1 - p) ** m, np.asarray(t_ppf(1 - (1 - level) / 2, df))
     if adjust == "none":
-        return p, p.copy(), np.asarray(stats.t.ppf(1 - alpha / 2, df))
-    crit = np.asarray(stats.t.ppf(1 - alpha / (2 * m), df))
+        return p, p.copy(), np.asarray(t_ppf(1 - alpha / 2, df))
+    crit = np.asarray(t_ppf(1 - alpha / (2 * m), df))
     if adjust not in ("bonferroni", "holm"):
         raise ValueError(f"`adjust` must be one of {ADJUSTMENTS}, not {adjust!r}")
     return p, adjust_p(p, adjust), crit

@@ -8,7 +8,9 @@ and SPSS print them.
 from __future__ import annotations
 
 import numpy as np
-from scipy import linalg, stats
+from perceptlab.analysis._distributions import chi2_sf
+from perceptlab.analysis._distributions import f_sf as _f_tail
+from scipy import linalg
 
 MULTIVARIATE_TESTS = ("Pillai", "Wilks", "Hotelling-Lawley", "Roy")
 
@@ -56,7 +58,7 @@ def multivariate_tests(eig: np.ndarray, q: int, df_res: float) -> dict[str, tupl
 def f_sf(f: float, df1: float, df2: float) -> float:
     if not (np.isfinite(f) and df1 > 0 and df2 > 0):
         return np.nan if not np.isinf(f) else 0.0
-    return float(stats.f.sf(f, df1, df2))
+    return float(_f_tail(f, df1, df2))
 
 
 def mauchly(sspe: np.ndarray, df: float, n_cells: int) -> tuple[float, float]:
@@ -85,8 +87,8 @@ def mauchly(sspe: np.ndarray, df: float, n_cells: int) -> tuple[float, float]:
     )
     z = -df * rho * log_w
     f = p * (p + 1) / 2 - 1
-    pr1 = stats.chi2.sf(z, f)
-    pr2 = stats.chi2.sf(z, f + 4)
+    pr1 = chi2_sf(z, f)
+    pr2 = chi2_sf(z, f + 4)
     return float(np.exp(log_w)), float(pr1 + w2 * (pr2 - pr1))
 
 

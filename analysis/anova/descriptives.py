@@ -6,9 +6,9 @@ from itertools import product
 
 import numpy as np
 import pandas as pd
+from perceptlab.analysis._distributions import t_ppf
 from perceptlab.analysis.anova._cells import CellMatrix, build_cells, effect_name, terms
 from perceptlab.analysis.anova.posthoc import emm_weights, group_stats, parse_effect
-from scipy import stats
 
 DESCRIPTIVE_COLUMNS = ["effect", "n", "mean", "sd", "se", "se_cm", "ci", "ci_cm", "emm"]
 
@@ -56,7 +56,7 @@ def _effect_table(cells: CellMatrix, factors: list[str]) -> pd.DataFrame:
         members = groups == g
         blabel = {f: cells.between_levels[f][k] for f, k in zip(bf, keys[g], strict=True)}
         n = int(members.sum())
-        crit = stats.t.ppf(0.975, n - 1) if n > 1 else np.nan
+        crit = t_ppf(0.975, n - 1) if n > 1 else np.nan
         for c, wlabel in enumerate(wlabels):
             sd = z[members, c].std(ddof=1) if n > 1 else np.nan
             sd_cm = norm[members, c].std(ddof=1) * morey if n > 1 else np.nan

@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import pandas as pd
+from perceptlab.analysis._distributions import f_sf, t_sf
 from perceptlab.analysis.anova._adjust import adjust_family
 from perceptlab.analysis.anova._cells import as_list, factorize, terms
 from perceptlab.analysis.anova.posthoc import POSTHOC_COLUMNS, cell_grid, families
@@ -20,7 +21,6 @@ from perceptlab.analysis.mixed._kenward_roger import KenwardRoger
 from perceptlab.analysis.mixed._lmm import LinearMixedModel, Satterthwaite, Term, lower_indices
 from perceptlab.analysis.mixed.random_spec import parse_random
 from perceptlab.analysis.options import DDF_METHODS
-from scipy import stats
 from threadpoolctl import threadpool_limits
 
 TEST_COLUMNS = ["effect", "df1", "df2", "F", "p"]
@@ -273,7 +273,7 @@ def _tests(fit: _MixedFit, owner: list) -> pd.DataFrame:
         idx = [i for i, o in enumerate(owner) if o == term]
         lmat = np.eye(len(fit.beta))[idx]
         f, q, ddf = fit.satt.f_test(lmat, fit.beta)
-        rows.append([":".join(term), q, ddf, f, float(stats.f.sf(f, q, ddf))])
+        rows.append([":".join(term), q, ddf, f, float(f_sf(f, q, ddf))])
     return pd.DataFrame(rows, columns=TEST_COLUMNS)
 
 
@@ -283,7 +283,7 @@ def _fixed(fit: _MixedFit, names: list[str]) -> pd.DataFrame:
         var, df = fit.satt.contrast_1d(np.eye(len(fit.beta))[i])
         se = np.sqrt(var)
         t = fit.beta[i] / se
-        rows.append([name, fit.beta[i], se, df, t, float(2 * stats.t.sf(abs(t), df))])
+        rows.append([name, fit.beta[i], se, df, t, float(2 * t_sf(abs(t), df))])
     return pd.DataFrame(rows, columns=FIXED_COLUMNS)
 
 

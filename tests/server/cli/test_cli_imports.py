@@ -149,3 +149,54 @@ def test_build_parser_knows_every_command_of_the_table():
         runs = [sub] if "run" in sub._defaults else list(_subcommands(sub).values())
         assert runs and all(callable(p._defaults.get("run")) for p in runs), name
         assert sub.format_help().startswith(f"usage: perceptlab {name}")
+
+
+@pytest.fixture
+def small_csv(tmp_path) -> str:
+    """A long-format CSV: 6 participants x 2 x 2 within cells, 2 trials each."""
+    lines = ["participant,response,A,B"]
+    for p in range(6):
+        for i, a in enumerate(("a1", "a2")):
+            for j, b in enumerate(("b1", "b2")):
+                for trial in range(2):
+                    rating = (p * 7 + trial * 3 + 2 * i + j * (p % 3)) % 5 + 1
+                    lines.append(f"p{p},{rating},{a},{b}")
+    path = tmp_path / "small.csv"
+    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    return str(path)
+
+
+# the analysis of a CSV needs the command line's table and helpers, pandas, numpy and
+# scipy.special (the t, F and chi-square tails) and scipy.linalg: no statistics package, no
+# plotting, no database, web server or HTTP client, no other part of the server
+ANALYSIS_UNUSED = {"statsmodels", "matplotlib", "sqlalchemy", "pydantic", "yaml", "alembic"}
+SERVER_USED = {"perceptlab.server", "perceptlab.server.cli", "perceptlab.server.cli.analyze"}
+SERVER_USED |= {"perceptlab.server.cli.common"}
+
+
+@pytest.mark.parametrize(
+    "extra",
+    [[], ["--posthoc", "A:B", "--adjust", "holm"], ["--contrast", "A=poly", "--format", "json"]],
+    ids=["anova", "post hocs", "contrasts json"],
+)
+def test_analyze_data_imports_no_statistics_package_or_server(extra, small_csv):
+    modules = imported(
+        "-m", "perceptlab", "analyze", "--data", small_csv, "--within", "A,B", *extra,
+        says="A:B",
+    )  # fmt: skip
+    assert {"pandas", "numpy", "scipy"} <= packages(modules)  # it did analyse
+    assert not packages(modules) & (ANALYSIS_UNUSED | SERVING)
+    assert not [name for name in modules if name.startswith("scipy.stats")]
+    server = {name for name in modules if name.startswith("perceptlab.server")}
+    assert server <= SERVER_USED, server - SERVER_USED
+    assert not [name for name in modules if name.startswith("perceptlab.stimuli")]
+
+
+def test_analyze_data_imports_scipy_stats_only_for_tukey(small_csv):
+    # the studentized range is integrated by scipy.stats: the one path that imports it
+    modules = imported(
+        "-m", "perceptlab", "analyze", "--data", small_csv, "--within", "A,B",
+        "--posthoc", "A", "--adjust", "tukey", says="A",
+    )  # fmt: skip
+    assert [name for name in modules if name.startswith("scipy.stats.")]
+    assert not packages(modules) & (ANALYSIS_UNUSED | SERVING)
