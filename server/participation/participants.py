@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import secrets
+from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
 from perceptlab.server.catalog.clips import MISSING
@@ -36,7 +37,7 @@ from perceptlab.server.store.models import (
 from perceptlab.server.trust.address_places import refuse_crowded_address
 from perceptlab.server.trust.quality import withheld
 from perceptlab.server.trust.tombstones import refuse_buried
-from sqlalchemy import func, or_, select
+from sqlalchemy import func, insert, or_, select
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
 
@@ -80,9 +81,11 @@ def start_or_resume(
     visit: ParticipantCreate,
     arrival: Arrival,
     settings: Settings | None = None,
-) -> tuple[Participant, str | None]:
-    """The participant this start request identifies (`identity.py`), created if new, and the
-    resume secret to give the browser (only when the server made it: the page sends its own).
+) -> tuple[Participant, str | None, list[PlannedTrial] | None]:
+    """The participant this start request identifies (`identity.py`), created if new, the
+    resume secret to give the browser (only when the server made it: the page sends its own)
+    and, for a new participant of a design without adaptive procedures, the trials just stored
+    (:func:`public_state` then needs no query for them; None on a resume).
 
     An identity takes an experiment once (any version): a later start resumes it, but only with
     the secret of the browser that started it. People who took an experiment listed in
@@ -104,7 +107,7 @@ def start_or_resume(
     if existing is not None:
         if existing.withdrawn_at is not None:
             raise Refusal("excluded", "client_id", "you withdrew from this study")
-        return check_resume(existing, visit.resume_secret, design), None
+        return check_resume(existing, visit.resume_secret, design), None, None
     check_open(session, experiment_id, pilot=identity.pilot)  # paused or closed: no new ones
     if not identity.pilot:
         _refuse_participants_of_excluded(session, design, identity)
@@ -117,14 +120,16 @@ def start_or_resume(
     cap = None if verified or identity.pilot else _address_cap(settings, arrival)
     secret = visit.resume_secret or new_secret()
     try:
-        participant = _create(session, served, experiment_id, identity, secret, arrival, cap)
-        participant.simulated = visit.simulated
+        participant, planned = _create(
+            session, served, experiment_id, identity, secret, arrival, cap, visit.simulated
+        )
         session.commit()
     except IntegrityError:  # the same identity started twice at once: keep the first
         session.rollback()
         existing = _find_by_client(session, [experiment_id], identity.client_id)
-        return check_resume(existing, visit.resume_secret, design), None
-    return participant, None if visit.resume_secret else secret
+        return check_resume(existing, visit.resume_secret, design), None, None
+    stored = planned if design.adaptive is None else None  # an adaptive one has one trial more
+    return participant, None if visit.resume_secret else secret, stored
 
 
 def _verify(
@@ -196,7 +201,8 @@ def _create(
     secret: str,
     arrival: Arrival,
     cap: int | None,
-) -> Participant:
+    simulated: bool = False,
+) -> tuple[Participant, list[PlannedTrial]]:
     design = served.design
     lock_experiment(session, experiment_id, start=True)
     if cap is not None:
@@ -221,26 +227,28 @@ def _create(
         completion_code=_completion_code(design, identity),
         device_class=arrival.device_class,
         min_seconds=_playing_time(served, planned),
+        simulated=simulated,
     )
     session.add(participant)
     session.flush()
-    session.add_all(
-        Trial(
-            participant_id=participant.id,
-            index=trial.index,
-            block=trial.block,
-            stimulus=trial.stimulus,
-            levels=trial.levels,
-            practice=trial.practice,
-            catch=trial.catch,
-            alternatives=None if trial.alternatives is None else list(trial.alternatives),
-            order=trial.order,
-        )
-        for trial in planned
-    )
-    session.flush()
+    if planned:  # one multi-row INSERT, no ORM objects: nothing reads them back
+        rows = [
+            {
+                "participant_id": participant.id,
+                "index": trial.index,
+                "block": trial.block,
+                "stimulus": trial.stimulus,
+                "levels": trial.levels,
+                "practice": trial.practice,
+                "catch": trial.catch,
+                "alternatives": None if trial.alternatives is None else list(trial.alternatives),
+                "order": trial.order,
+            }
+            for trial in planned
+        ]
+        session.execute(insert(Trial.__table__), rows)
     start_procedures(session, participant, design, len(planned))
-    return participant
+    return participant, planned
 
 
 def _completion_code(design: Design, identity: Identity) -> str:
@@ -266,9 +274,10 @@ def _playing_time(served: Served, planned: list[PlannedTrial]) -> float:
     """Seconds the clips of these trials take to play once each (both clips of a choice trial;
     a clip of unknown length counts 0): no session that plays them through completes sooner."""
     files = {stimulus.id: stimulus.file for stimulus in served.design.every_stimulus}
-    return sum(
-        served.clips.seconds(file) or 0.0 for trial in planned for file in clip_files(trial, files)
-    )
+    shown = [file for trial in planned for file in clip_files(trial, files)]
+    # Each clip's length read once (a lookup stats its file), summed in the trials' order.
+    seconds = {file: served.clips.seconds(file) or 0.0 for file in set(shown)}
+    return sum(seconds[file] for file in shown)
 
 
 def answered_indices(session: Session, participant: Participant) -> list[int]:
@@ -293,8 +302,12 @@ def public_state(
     clips: VersionedClips | None,
     clip_base: str | None = None,
     resume_secret: str | None = None,
+    new_trials: Sequence[PlannedTrial] | None = None,
 ) -> ParticipantPublic:
     """What the participant's page needs to run or resume the session.
+
+    `new_trials` are the trials of a participant who has just started (`start_or_resume`
+    gives them): nothing answered yet, nothing to read back from the database.
 
     Clips come from the app (`/e/{slug}/clips/NAME`) unless `clip_base` names another place
     (`BASE/{slug}/NAME`, as `perceptlab clips publish` writes them); NAME is the clip's content
@@ -305,14 +318,17 @@ def public_state(
     """
     base = f"{clip_base.rstrip('/')}/{design.slug}" if clip_base else f"/e/{design.slug}/clips"
     files = {stimulus.id: stimulus.file for stimulus in design.every_stimulus}
-    trials = session.scalars(
-        select(Trial).where(Trial.participant_id == participant.id).order_by(Trial.index)
-    ).all()
+    if new_trials is None:
+        trials: Sequence[Trial] | Sequence[PlannedTrial] = session.scalars(
+            select(Trial).where(Trial.participant_id == participant.id).order_by(Trial.index)
+        ).all()
+        answered = answered_indices(session, participant)
+    else:
+        trials, answered = new_trials, []
     shown = {trial.index: clip_files(trial, files) for trial in trials}
     used = {file for played in shown.values() for file in played}
     # Named by the participant's own version's pins: the bytes they started with (`pins.py`).
     names = {file: clips.name(file, participant.version) if clips else MISSING for file in used}
-    answered = answered_indices(session, participant)
     done = set(answered)
     return ParticipantPublic(
         token=participant.token,

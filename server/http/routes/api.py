@@ -106,10 +106,12 @@ def _start(
     salt = installation_secret(session)
     arrival = Arrival(panel=body.panel, user_agent=user_agent, address=address, salt=salt)
     admit_simulated(served.design, body, settings.allow_simulated)
-    participant, secret = start_or_resume(session, served, body, arrival, settings)
+    participant, secret, trials = start_or_resume(session, served, body, arrival, settings)
     design = registry.design_of(participant.version_id, session)
     base = settings.clip_base_url
-    reply = public_state(session, participant, design, served.clips, base, resume_secret=secret)
+    reply = public_state(
+        session, participant, design, served.clips, base, resume_secret=secret, new_trials=trials
+    )
     return reply, design, _adaptive(session, participant, design, reply)
 
 
