@@ -73,6 +73,22 @@ def anova_sentences(result: dict) -> list[str]:
     return out
 
 
+def multivariate(result: dict) -> list[Block]:
+    """The report's multivariate tests (Pillai's trace) of the within effects with more than
+    one df, where the ANOVA has them (separate errors): the thesis's Ch2 reports these."""
+    rows = [
+        row
+        for row in result.get("multivariate", [])
+        if row.get("test") == "Pillai" and (row.get("df1") or 0) > 1
+    ]
+    if not rows:
+        return []
+    return [
+        Block("p", "Multivariate tests of the within effects with more than one df:"),
+        Block("list", items=[f"{row['effect']}: {apa.multivariate_line(row)}" for row in rows]),
+    ]
+
+
 def _family(rows: list[dict]) -> dict[tuple, list[dict]]:
     families: dict[tuple, list[dict]] = {}
     for row in rows:
@@ -166,6 +182,7 @@ def results_section(facts: Facts, result: dict[str, Any]) -> list[Block]:
     if table is not None:
         out.append(table)
     out.append(Block("p", " ".join(anova_sentences(result))))
+    out += multivariate(result)
     variance = meta.get("variance") or []
     if variance:
         parts = [

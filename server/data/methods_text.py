@@ -278,24 +278,24 @@ def _durations(facts: Facts) -> str:
 
 
 # said in their own sentence (what the clips are, the renderer, the character) or by the design
-SAID = {"model", "render", "character"}
+SAID = {"model", "render", "character", "duration_frames"}
 
 
 def make_settings(design: Design) -> str:
-    """The make keys of the main clips not said otherwise: 'head_motion with; actor KB or
-    SD; sample 1 to 3', constant ones first (how the clips were made, to be checked)."""
+    """The make keys of the main clips not said otherwise: 'head_motion = with; actor = KB
+    or SD; sample = 1 to 3', constant ones first (how the clips were made, to be checked)."""
     factors = {factor.name for factor in design.factors}
     keys = [k for stimulus in design.stimuli for k in stimulus.make if k not in SAID | factors]
     constant, varying = [], []
     for key in dict.fromkeys(keys):
         values = _makes(design, key)
         if len(values) == 1:
-            constant.append(f"{key} {values[0]}")
+            constant.append(f"{key} = {values[0]}")
         elif all(_is_number(v) for v in values):
             numbers = sorted(float(v) for v in values)
-            varying.append(f"{key} {fmt_num(numbers[0], 0)} to {fmt_num(numbers[-1], 0)}")
+            varying.append(f"{key} = {fmt_num(numbers[0], 0)} to {fmt_num(numbers[-1], 0)}")
         else:
-            varying.append(f"{key} {' or '.join(values)}")
+            varying.append(f"{key} = {' or '.join(values)}")
     return "; ".join(constant + varying)
 
 

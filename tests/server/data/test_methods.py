@@ -157,8 +157,11 @@ def _decimals(printed: str) -> int:
 
 def check_tests(text: str, result: dict) -> None:
     """Every ANOVA row's F, df, p and η²G appear in the Results, in the report's order."""
-    results = text.partition("# Results")[2]
-    printed = [m.groupdict() for m in TEST.finditer(results.replace("*", ""))]
+    results = text.partition("# Results")[2].replace("*", "")
+    pillai = [line for line in results.splitlines() if "Pillai = " in line]
+    check_multivariate(pillai, result)
+    tests = "\n".join(line for line in results.splitlines() if line not in pillai)
+    printed = [m.groupdict() for m in TEST.finditer(tests)]
     assert len(printed) == len(result["anova"]), (printed, result["anova"])
     for row, shown in zip(result["anova"], printed, strict=True):
         corrected = row.get("eps_gg") is not None and row["eps_gg"] < 1
@@ -175,6 +178,32 @@ def check_tests(text: str, result: dict) -> None:
             assert _close(shown["ges"], row["ges"], 2), (row, shown)
         name = row["effect"].split(":")
         assert (" × ".join(name) if len(name) > 1 else f"main effect of {name[0]}") in results
+
+
+PILLAI = re.compile(
+    rf"^- (?P<effect>\S+): Pillai = (?P<V>{NUMBER}), F\((?P<df1>{NUMBER}), (?P<df2>{NUMBER})\) = "
+    rf"(?P<F>{NUMBER}), p (?P<rel>[<=]) (?P<p>{NUMBER})$"
+)
+
+
+def check_multivariate(lines: list[str], result: dict) -> None:
+    """Pillai's trace of each within effect with more than one df, as the report has it."""
+    rows = {
+        r["effect"]: r
+        for r in result["multivariate"]
+        if r["test"] == "Pillai" and (r["df1"] or 0) > 1
+    }
+    assert len(lines) == len(rows)
+    for line in lines:
+        shown = PILLAI.match(line)
+        assert shown is not None, line
+        row = rows[shown["effect"]]
+        assert _close(shown["V"], row["statistic"], 2) and _close(shown["F"], row["F"], 2)
+        assert (float(shown["df1"]), float(shown["df2"])) == (row["df1"], row["df2"])
+        if shown["rel"] == "<":
+            assert row["p"] < 0.001
+        else:
+            assert _close(shown["p"], row["p"], 3)
 
 
 def check_report_lines(text: str, result: dict) -> None:
@@ -293,6 +322,9 @@ def test_the_thesis_designs_method_and_results_carry_the_report_s_numbers(url, n
         assert "SD: *n* = 60, KB: *n* = 59, CP: *n* = 59" in text
     if name == "blink-profiles":
         assert "13.64 cm wide" in text and "blocks by character" in text
+        # Ch2 §2.3.2 reports the multivariate F: F(4, 39) for profile, F(3, 40) for duration
+        assert "profile: Pillai = " in text and "F(4, 39)" in text.replace("*", "")
+        assert "F(3, 40)" in text.replace("*", "")
         assert "shown 2 times" in text
 
 
