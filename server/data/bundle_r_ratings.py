@@ -46,8 +46,8 @@ descriptives <- function(effect) {
   wf <- WITHIN[WITHIN %in% fs]; bf <- BETWEEN[BETWEEN %in% fs]
   marg <- aggregate(cells$y, cells[c("participant", BETWEEN, wf)], mean)  # each one's marginal
   names(marg)[ncol(marg)] <- "z"
-  group <- if (length(BETWEEN)) interaction(marg[BETWEEN], drop = TRUE)
-           else factor(rep(1, nrow(marg)))
+  # Cousineau's normalisation within the participant's group of the effect's between factors
+  group <- if (length(bf)) interaction(marg[bf], drop = TRUE) else factor(rep(1, nrow(marg)))
   marg$subj_mean <- ave(marg$z, marg$participant)
   subj <- unique(data.frame(participant = marg$participant, m = marg$subj_mean, g = group))
   gmean <- tapply(subj$m, subj$g, mean)
@@ -138,7 +138,8 @@ if (MODEL == "mixed") {
     paste0("1 + ", sub("^1\\s*\\+\\s*", "", parts[1]), " | ", parts[2])
   } else paste0("1 | ", r), ")")), collapse = " + ")
   for (r in RANDOM) { g <- trimws(sub(".*\\|", "", r)); d[[g]] <- factor(d[[g]]) }
-  formula <- as.formula(paste("y ~", paste(FACTORS, collapse = " * "), "+", random))
+  # the within factors first: the effects are named as perceptlab's mixed model names them
+  formula <- as.formula(paste("y ~", paste(c(WITHIN, BETWEEN), collapse = " * "), "+", random))
   fit <- lmer(formula, data = d, REML = TRUE, contrasts = sum_contrasts,
               control = lmerControl(optimizer = "bobyqa", optCtrl = list(maxfun = 1e5)))
   ddf <- if (DDF == "kenward-roger") "Kenward-Roger" else "Satterthwaite"
@@ -196,9 +197,11 @@ if (MODEL == "mixed") {
     for (effect in names(s$multivariate.tests)) {
       if (!any(strsplit(effect, ":")[[1]] %in% WITHIN)) next
       h <- s$multivariate.tests[[effect]]
-      eig <- Re(eigen(qr.coef(qr(h$SSPE), h$SSPH), symmetric = FALSE)$values)
+      # fewer residual df than within contrasts: a singular error matrix, no test (NA)
+      eig <- tryCatch(Re(eigen(qr.coef(qr(h$SSPE), h$SSPH), symmetric = FALSE)$values),
+                      error = function(e) NULL)
       for (t in names(tests)) {
-        v <- tests[[t]](eig, h$df, h$df.residual)
+        v <- if (is.null(eig)) rep(NA, 4) else tests[[t]](eig, h$df, h$df.residual)
         key <- c("multivariate", effect, t)
         emit(c(key, "statistic"), v[1]); emit(c(key, "F"), v[2]); emit(c(key, "df1"), v[3])
         emit(c(key, "df2"), v[4]); emit(c(key, "p"), pf(v[2], v[3], v[4], lower.tail = FALSE))

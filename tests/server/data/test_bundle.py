@@ -29,7 +29,7 @@ from perceptlab.server.data.bundle import collect, files, write_bundle
 from perceptlab.server.design.loading import load_design
 from perceptlab.server.design.schedule import between_cells, schedule
 from perceptlab.server.planning.simulated_choices import ChoiceModel
-from perceptlab.server.planning.simulated_ratings import RatingModel
+from perceptlab.server.planning.simulated_ratings import RatingModel, on_scale
 from perceptlab.server.store.db import make_engine, make_sessionmaker
 from perceptlab.server.store.migrate import upgrade
 from perceptlab.server.store.models import Decision, Participant, Response, Trial
@@ -39,12 +39,19 @@ START = datetime(2026, 12, 1, 9, 0, tzinfo=UTC)
 
 
 def _rating(design, model, levels, offset, rng):
+    """The design's `simulate:` model's rating; without one, the participant's own mean (the
+    offset: participants differ, as real ones do) plus noise, on the scale."""
     if model is not None:
         return model.rating(levels, offset, rng)
-    scale = design.first_scale
-    if scale.type == "likert":
-        return rng.randint(1, scale.points)
-    return round(rng.uniform(scale.min, scale.max) / scale.step) * scale.step
+    low, high = design.first_scale.bounds
+    return on_scale(design, (low + high) / 2 + offset + rng.gauss(0, (high - low) / 5))
+
+
+def _offset(design, model, rng):
+    if model is not None:
+        return model.participant(rng)
+    low, high = design.first_scale.bounds
+    return rng.gauss(0, (high - low) / 10)
 
 
 def _respond(session, participant, answered: list[tuple[Trial, float]]) -> None:
@@ -115,7 +122,7 @@ def stored_study(url: str, name: str, participants: int | None = None, seed: int
                                   order=order, procedure=procedure.name, x=row["x"])  # fmt: skip
                     answered.append((trial, value))
             else:
-                offset = ratings.participant(rng) if ratings else 0.0
+                offset = _offset(design, ratings, rng)
                 for planned in schedule(design, person.seed, person.between):
                     trial = Trial(participant_id=person.id, index=planned.index,
                                   block=planned.block, stimulus=planned.stimulus,
