@@ -67,8 +67,16 @@ COMMANDS: dict[str, Command] = {
     "simulate": Command("simulate", "simulated participants through the HTTP API"),
     "power": Command("power", "power of the declared analysis, by simulation"),
     "lock": Command("lock", "preregister: freeze design, analysis and exclusions"),
+    "bundle": Command(
+        "bundle",
+        "the replication bundle: Psych-DS data, designs, clip hashes, lock, exclusions, "
+        "report and an R script reproducing it",
+    ),
     "analyze": Command(
         "analyze", "repeated-measures ANOVA and post hoc, on a CSV or an experiment's data"
+    ),
+    "methods": Command(
+        "methods", "the Method and Results sections, from the design and the data (md, tex)"
     ),
 }
 
