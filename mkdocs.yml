@@ -93,6 +93,7 @@ nav:
       - Preregister: how-to/preregister.md
       - Method and Results sections: how-to/methods-section.md
       - Export (tidy, Psych-DS): how-to/psych-ds.md
+      - A replication bundle with R: how-to/replication-bundle.md
       - The analysis as a library: how-to/analysis-library.md
       - Tests and benchmarks: how-to/tests.md
   - Reference:
