@@ -32,7 +32,7 @@ def add_bundle(parser: argparse.ArgumentParser) -> None:
         "by default)",
     )
     parser.add_argument(
-        "--include-pilot", action="store_true", help="the pilot sessions too (data and report)"
+        "--include-pilot", action="store_true", help="pilot participants too (data and report)"
     )
     parser.set_defaults(run=_bundle)
 

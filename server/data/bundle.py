@@ -75,7 +75,7 @@ def collect(
     with_panel_ids: bool = False,
     with_clips: bool = False,
 ) -> Bundle:
-    """Read everything the bundle of `slug` holds (pilot sessions only with `include_pilot`;
+    """Read everything the bundle of `slug` holds (pilot participants only with `include_pilot`;
     the clips' files, found by their pinned content, only with `with_clips`). Raises
     ValueError for an experiment not in the database."""
     from perceptlab.server.design.schema import Design

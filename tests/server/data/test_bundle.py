@@ -2,9 +2,9 @@
 the Psych-DS rules, the panel's ids left out, the clip manifest, the lock, the zip.
 
 :func:`stored_study` puts simulated participants of a design from experiments/ into a database
-as the server stores them (a version, sessions with their scheduled trials and responses, the
-adaptive procedures' trials answered by the bots' observer model), plus one session that never
-finished and one the experimenter excluded, so that the exclusions are in the bundle;
+as the server stores them (a version, participants with their scheduled trials and responses,
+the adaptive procedures' trials answered by the bots' observer model), plus one participant who
+never finished and one the experimenter excluded, so that the exclusions are in the bundle;
 test_bundle_r.py runs the bundle's analysis.R on such studies.
 """
 
@@ -78,7 +78,7 @@ def _respond(session, participant, answered: list[tuple[Trial, float]]) -> None:
 
 
 def stored_study(url: str, name: str, participants: int | None = None, seed: int = 1) -> str:
-    """A database at `url` holding simulated sessions of experiments/NAME.yaml; its slug."""
+    """A database at `url` holding simulated participants of experiments/NAME.yaml; its slug."""
     loaded = load_design(EXPERIMENTS / f"{name}.yaml", check_files=False)
     design = loaded.design
     upgrade(url)
