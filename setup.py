@@ -17,7 +17,7 @@ ROOTS = {
     "perceptlab.migrations": "migrations",
 }
 SKIP = {"__pycache__", "clips"}  # stimuli/clips holds rendered clips, not the package's own
-DATA = ["*.js", "*.css", "*.html", "*.json", "*.svg", "*.md", "*.mako", "*.csv", "*.gz"]
+DATA = ["*.js", "*.css", "*.html", "*.json", "*.svg", "*.md", "*.mako", "*.csv", "*.gz", "*.npz"]
 
 
 def packages() -> dict[str, str]:

@@ -67,6 +67,10 @@ class Shape3D:
     hairline_y: float = 64.0
     hair_thickness: float = 9.0
     cartoon: bool = False
+    targets: tuple[tuple[str, float], ...] | None = None  # hm08 targets; None: parametric head
+    mouth_line: tuple[tuple[float, ...], tuple[float, ...]] | None = None  # hm08: lips' seam
+    eye_scale: float = 1.0  # hm08 cartoons: each eye's surroundings scaled about its centre
+    cranium: float = 1.0  # hm08 cartoons: the skull above the brows scaled
 
 
 @dataclass(frozen=True)
@@ -155,38 +159,59 @@ _TOON_LOOK = Look(
     specular=0.0,
 )
 
+_MALE = (("caucasian-male-young", 1.0),)
+_FEMALE = (("caucasian-female-young", 1.0),)
+HM08_SHAPES: dict[str, Shape3D] = {
+    "photoreal": replace(
+        _REAL,
+        targets=(("caucasian-male-young", 0.55), ("caucasian-female-young", 0.45),
+                 ("head-oval", 0.3)),
+        hairline_y=66.0, hair_thickness=7.0, lip_fullness=9.0, brow_height=7.0,
+    ),
+    "cartoon": replace(
+        _TOON_SHAPE,
+        targets=(("caucasian-female-young", 0.5), ("head-round", 0.6),
+                 ("nose-scale-horiz-decr", 0.7), ("nose-scale-vert-decr", 0.6),
+                 ("nose-scale-depth-decr", 0.6), ("chin-prominent-decr", 0.5),
+                 ("neck-scale-horiz-decr", 0.5)),
+        eye_scale=1.3, cranium=1.08, iris_radius=7.4, pupil_radius=3.0,
+        hairline_y=70.0, hair_thickness=9.0,
+    ),
+    "SD": replace(
+        _REAL,
+        name="SD",
+        targets=_FEMALE + (("head-oval", 0.5), ("nose-scale-horiz-decr", 0.35),
+                           ("nose-point-width-decr", 0.4), ("mouth-upperlip-volume-incr", 0.35),
+                           ("mouth-lowerlip-volume-incr", 0.35), ("chin-width-decr", 0.3),
+                           ("neck-scale-horiz-decr", 0.4)),
+        hair="long", hairline_y=64.0, hair_thickness=8.0, lip_fullness=10.0, brow_height=6.0,
+    ),
+    "KB": replace(
+        _REAL,
+        name="KB",
+        targets=_MALE + (("head-square", 0.5), ("mouth-scale-horiz-incr", 0.2)),
+        hair="short", hairline_y=70.0, hair_thickness=5.0, lip_fullness=8.0, brow_height=7.5,
+    ),
+    "CP": replace(
+        _TOON_SHAPE,
+        name="CP",
+        targets=(("caucasian-male-young", 0.6), ("caucasian-female-young", 0.4),
+                 ("head-round", 0.8), ("nose-scale-horiz-decr", 0.5),
+                 ("nose-scale-vert-decr", 0.8), ("nose-scale-depth-decr", 0.7),
+                 ("chin-prominent-decr", 0.6), ("head-scale-vert-decr", 0.3)),
+        eye_scale=1.25, cranium=1.1, iris_radius=7.0, pupil_radius=2.8,
+        hair="short", hairline_y=72.0, hair_thickness=11.0,
+    ),
+}  # fmt: skip
+"""The hm08 heads (:mod:`~.hm08.head`): MakeHuman targets and a few numbers per character."""
+
 CHARACTERS_3D: dict[str, Character3D] = {
-    "photoreal": Character3D("photoreal", _REAL),
-    "cartoon": Character3D("cartoon", _TOON_SHAPE, _TOON_LOOK),
+    "mannequin": Character3D("mannequin", replace(_REAL, name="mannequin")),
+    "photoreal": Character3D("photoreal", HM08_SHAPES["photoreal"]),
+    "cartoon": Character3D("cartoon", HM08_SHAPES["cartoon"], _TOON_LOOK),
     "SD": Character3D(
         "SD",
-        replace(
-            _REAL,
-            name="SD",
-            crown_y=118.0,
-            chin_y=-110.0,
-            skull_half_width=72.0,
-            cheek_half_width=67.0,
-            jaw_half_width=50.0,
-            chin_half_width=28.0,
-            eye_x=30.5,
-            upper_open_deg=27.0,
-            brow_y=18.5,
-            brow_height=3.0,
-            brow_ridge=2.5,
-            nose_tip_height=19.0,
-            nose_width=14.5,
-            nose_bulb=5.5,
-            mouth_y=-70.0,
-            mouth_half_width=24.0,
-            lip_fullness=8.0,
-            chin_height=6.0,
-            nasolabial=0.4,
-            neck_half_width=50.0,
-            hair="long",
-            hairline_y=66.0,
-            hair_thickness=9.0,
-        ),
+        HM08_SHAPES["SD"],
         Look(
             skin=(232, 190, 166),
             lips=(190, 92, 100),
@@ -199,33 +224,7 @@ CHARACTERS_3D: dict[str, Character3D] = {
     ),
     "KB": Character3D(
         "KB",
-        replace(
-            _REAL,
-            name="KB",
-            crown_y=126.0,
-            chin_y=-120.0,
-            skull_half_width=78.0,
-            cheek_half_width=73.0,
-            jaw_half_width=62.0,
-            chin_half_width=38.0,
-            eye_x=32.5,
-            upper_open_deg=23.0,
-            brow_y=15.5,
-            brow_height=5.0,
-            brow_ridge=5.0,
-            nose_tip_y=-47.0,
-            nose_tip_height=24.0,
-            nose_width=17.0,
-            mouth_y=-75.0,
-            mouth_half_width=26.0,
-            lip_fullness=6.0,
-            chin_height=9.0,
-            nasolabial=1.1,
-            neck_half_width=62.0,
-            hair="short",
-            hairline_y=74.0,
-            hair_thickness=5.0,
-        ),
+        HM08_SHAPES["KB"],
         Look(
             skin=(204, 156, 126),
             lips=(164, 92, 86),
@@ -239,20 +238,7 @@ CHARACTERS_3D: dict[str, Character3D] = {
     ),
     "CP": Character3D(
         "CP",
-        replace(
-            _TOON_SHAPE,
-            name="CP",
-            skull_half_width=80.0,
-            eye_x=32.0,
-            eye_radius=14.0,
-            iris_radius=8.0,
-            fissure_half_width=15.5,
-            nose_tip_height=11.0,
-            mouth_half_width=24.0,
-            lip_fullness=5.0,
-            hair="short",
-            hair_thickness=12.0,
-        ),
+        HM08_SHAPES["CP"],
         replace(
             _TOON_LOOK,
             skin=(246, 200, 160),
@@ -262,7 +248,8 @@ CHARACTERS_3D: dict[str, Character3D] = {
         ),
     ),
 }
-"""Built-in 3-D characters by name (the same names as the schematic characters)."""
+"""Built-in 3-D characters by name (the same names as the schematic characters, and
+``mannequin``, the parametric head the hm08 heads replaced)."""
 
 
 def character3d(name: str) -> Character3D:

@@ -80,6 +80,11 @@ class Mesh:
     anchors: np.ndarray  # (7,) skin vertices of the smile markers, SMILE_VERTICES order
     side: np.ndarray  # (n,) +1 above the mouth line, −1 below (the lower lip's side)
     shape: Shape3D
+    weights: dict[str, np.ndarray] | None = None  # hm08 heads: lid and neck weights per vertex
+    pivots: tuple[np.ndarray, np.ndarray] | None = None  # hm08 heads: upper, lower neck joints
+    close_deg: tuple[float, float] = (0.0, 0.0)  # hm08 heads: each upper lid's closing turn
+    interior: np.ndarray | None = None  # hm08 heads: (n,) darkness of the mouth bag, 0–1
+    lash: np.ndarray | None = None  # hm08 heads: (n, 2) mm from the eye opening, upper lid?
 
 
 def _knots(sh: Shape3D) -> tuple[np.ndarray, ...]:
@@ -410,5 +415,16 @@ def build_head(sh: Shape3D, detail: float = 1.0) -> Mesh:
 
 
 def head_mesh(name: str, detail: float = 1.0) -> Mesh:
-    """The mesh of the built-in 3-D character ``name``."""
-    return build_head(shape3d(name), detail)
+    """The mesh of the built-in 3-D character ``name``: the hm08 head (:mod:`~.hm08.head`)
+    for every character with ``targets``, the parametric head for ``mannequin``."""
+    sh = shape3d(name)
+    if sh.targets is not None:
+        return _hm08_head(sh)
+    return build_head(sh, detail)
+
+
+@lru_cache(maxsize=8)
+def _hm08_head(sh: Shape3D) -> Mesh:
+    from perceptlab.stimuli.mesh.hm08.head import build
+
+    return build(sh)

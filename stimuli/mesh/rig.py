@@ -92,6 +92,8 @@ class Rig:
         self._lids = [
             (mesh.groups[f"lid{k}{n}"], mesh.eyes[k], n == "u") for k in (0, 1) for n in "ul"
         ]
+        self.lid_vertices = np.unique(lids)
+        """Every vertex :meth:`lids` moves."""
 
     @classmethod
     def of(cls, name: str, detail: float = 1.0) -> Rig:
@@ -99,7 +101,10 @@ class Rig:
         return _rig(name, detail)
 
     def lids(self, vertices: np.ndarray, blink: float, dy: float = 0.0, dx: float = 0.0) -> None:
-        """Set the four eyelid grids of ``vertices`` (in place) for one blink state."""
+        """Set the four eyelids of ``vertices`` (in place) for one blink state."""
+        if self.mesh.weights is not None:
+            hm08_lids(self.mesh, vertices, float(blink), float(dy), float(dx))
+            return
         for idx, eye, upper in self._lids:
             vertices[idx] = lid_points(eye, upper, float(blink), float(dy), float(dx)).reshape(
                 -1, 3
@@ -163,6 +168,21 @@ class Rig:
 
     def _pitch(self, v: np.ndarray, lower: float, upper: float, turn_only: bool = False):
         """Turn the head about the upper neck, then head and neck about the lower neck."""
+        mesh = self.mesh
+        if mesh.weights is not None and mesh.pivots is not None:
+            for deg, key, pivot in (
+                (upper, "upper_neck", mesh.pivots[0]),
+                (lower, "lower_neck", mesh.pivots[1]),
+            ):
+                if deg:  # linear blend of the turned and the still vertex, by the weight
+                    w = mesh.weights[key]
+                    idx = np.flatnonzero(w > 0)
+                    c = 0.0 if turn_only else pivot
+                    turned = (v[idx] - c) @ pitch_matrix(float(deg)).T + c
+                    v[idx] += w[idx, None] * (turned - v[idx])
+            if turn_only:
+                v /= np.maximum(np.linalg.norm(v, axis=1, keepdims=True), 1e-12)
+            return v
         for deg, idx, pivot in (
             (upper, self._head, UPPER_NECK),
             (lower, self._moved, LOWER_NECK),
@@ -175,6 +195,29 @@ class Rig:
     def anchor_positions(self, vertices: np.ndarray) -> np.ndarray:
         """The seven anchors' positions in a posed vertex array."""
         return vertices[self.mesh.anchors]
+
+
+LOWER_RAISE = 0.17  # the lower lid's rise at dy = 1, in closing turns (as the parametric lid)
+LOWER_SLIDE_DEG = 10.0  # its turn towards the nose at dx = 1
+
+
+def hm08_lids(mesh: Mesh, vertices: np.ndarray, blink: float, dy: float, dx: float) -> None:
+    """The hm08 lids: each upper lid's skin turned about its eye's centre by
+    ``blink · close_deg · weight``, the lower lid's raised by ``dy`` and slid by ``dx``."""
+    from perceptlab.stimuli.mesh.hm08.head import rot_x, rot_y
+
+    assert mesh.weights is not None
+    rest = mesh.vertices
+    for k, eye in enumerate(mesh.eyes):
+        c = np.asarray(eye.centre)
+        w = mesh.weights[f"lid{k}u"]
+        idx = mesh.groups[f"lid{k}u"]
+        vertices[idx] = rot_x(rest[idx], c, blink * mesh.close_deg[k] * w[idx])
+        if dy or dx:
+            w = mesh.weights[f"lid{k}l"]
+            idx = mesh.groups[f"lid{k}l"]
+            p = rot_x(vertices[idx], c, -dy * LOWER_RAISE * mesh.close_deg[k] * w[idx])
+            vertices[idx] = rot_y(p, c, dx * eye.nose * LOWER_SLIDE_DEG * w[idx])
 
 
 @lru_cache(maxsize=8)

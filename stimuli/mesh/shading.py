@@ -55,6 +55,7 @@ LIGHTS = (
     (_unit((0.3, 0.5, -0.8)), np.array([0.9, 0.9, 1.0]) * 0.22),
 )
 SKY, GROUND = np.array([0.26, 0.27, 0.3]), np.array([0.14, 0.12, 0.11])
+COLLAR_Y = -146.0  # the hm08 heads' neckline at the front's middle (mm from the eye line)
 SCATTER = np.array([1.0, 0.62, 0.5])  # colour of the wrapped (sub-surface) part of skin light
 
 
@@ -133,7 +134,9 @@ def skin_paint(mesh: Mesh, look: Look) -> Paint:
     col = _mix(col, look.blush, blush + 0.22 * g(0, sh.nose_tip_y, 8) * (not look.toon))
     mw = sh.mouth_half_width
     bell = np.clip(1 - (x / mw) ** 2, 0, 1)
-    dt = y - sh.mouth_y
+    # The lips' seam: a line through the hm08 head's seam, the mouth's height on the others.
+    seam = sh.mouth_y if sh.mouth_line is None else np.interp(x, *map(np.asarray, sh.mouth_line))
+    dt = y - seam
     # Vermilion heights: a Cupid's bow on top, tapering to about 1.5 mm at the commissures.
     taper = bell**0.35 * (sh.lip_fullness / 7.0)
     top = (6.0 - 1.4 * np.exp(-((x / 3.0) ** 2))) * taper
@@ -155,7 +158,15 @@ def skin_paint(mesh: Mesh, look: Look) -> Paint:
         spec[idx] = {TEETH: 0.35, HAIR: 0.1}.get(material, 0.05)
         shin[idx] = 12.0 if material == HAIR else 40.0
     occ = _cavity(mesh)
+    if look.toon:  # a cartoon's creases are not shaded
+        occ = np.maximum(occ, 0.97)
     occ[np.unique(mesh.triangles[mesh.material == TEETH])] *= 0.72
+    if mesh.interior is not None:  # the hm08 mouth bag: dark, darker deeper, not shiny
+        inner = mesh.interior
+        col = _mix(col, look.mouth, np.clip(3.0 * inner, 0.0, 1.0))
+        occ *= 1.0 - 0.85 * np.clip(1.5 * inner, 0.0, 1.0)
+        occ[np.unique(mesh.triangles[mesh.material == MOUTH])] *= 0.45  # the tongue, in shade
+        spec *= 1.0 - inner
     wrap = np.zeros(n)
     wrap[np.unique(mesh.triangles[mesh.material == SKIN])] = 0.3
     return Paint(col, spec, shin, occ, mesh.rest, wrap, hair_d, _c(look.hair))
@@ -176,7 +187,7 @@ def brow_density(sh, x: np.ndarray, y: np.ndarray, toon: bool) -> np.ndarray:
         if not toon:
             angle = 0.9 - 1.1 * uc  # the hairs' direction turns from up to outwards
             along = (sgn * x) * np.sin(angle) - y * np.cos(angle)
-            band *= 0.72 + 0.28 * np.sin(2 * np.pi * along / 1.7)
+            band *= 0.84 + 0.16 * np.sin(2 * np.pi * along / 1.3)
         out = np.maximum(out, band)
     return out
 
@@ -293,10 +304,14 @@ def shade(
             look, n, view, np.ones((len(used), 3)), paint.specular[used],
             paint.shininess[used], paint.wrap[used],
         )  # fmt: skip
-        table = np.zeros((len(vertices), 12))
+        lash = np.zeros((len(vertices), 2)) if mesh.lash is None else mesh.lash
+        table = np.zeros((len(vertices), 14))
         table[used] = np.column_stack(
-            [paint.table[used, :3], light, glint, paint.rest[used], paint.table[used, 8:10]]
-        )
+            [
+                paint.table[used, :3], light, glint, paint.rest[used], paint.table[used, 8:10],
+                lash[used],
+            ]
+        )  # fmt: skip
         surf = r.interpolate(table, mesh.triangles)
         albedo = surf[:, :3]
         sh = mesh.shape
@@ -312,6 +327,21 @@ def shade(
             brow = brow_density(sh, surf[band, 7], surf[band, 8], look.toon)
             strength = 0.95 if look.toon else 0.9
             albedo[band] += (strength * brow)[:, None] * (_c(look.brow) - albedo[band])
+        if mesh.lash is not None:  # the lash lines at the lids' margins, painted per pixel
+            upper = surf[:, 13]
+            d = surf[:, 12]
+            line = upper * (1 - _smoothstep(d, 0.5, 1.1)) + (1 - upper) * 0.55 * (
+                1 - _smoothstep(d, 0.15, 0.5)
+            )
+            near = line > 0
+            albedo[near] += (line[near] * (0.97 if look.toon else 0.92))[:, None] * (
+                _c(look.lash) - albedo[near]
+            )
+        if sh.targets is not None:  # the shirt's neckline, per pixel: a round collar
+            x_r, y_r = surf[:, 7], surf[:, 8]
+            shirt = _smoothstep(COLLAR_Y + 0.006 * x_r * x_r - y_r, -1.0, 1.0) * skin
+            worn = shirt > 0
+            albedo[worn] += shirt[worn, None] * (_c(look.shirt) - albedo[worn])
         out[rest] = albedo * surf[:, 3:6] + surf[:, 6:7]
     if eye.any():
         r = raster.subset(eye)

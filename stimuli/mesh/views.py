@@ -35,7 +35,7 @@ from functools import lru_cache
 
 import numpy as np
 from perceptlab.stimuli.mesh.characters import character3d
-from perceptlab.stimuli.mesh.parts import EYE, HAIR, LID_LOWER, LID_UPPER, SKIN, lid_points
+from perceptlab.stimuli.mesh.parts import EYE, HAIR, LID_LOWER, LID_UPPER, SKIN
 from perceptlab.stimuli.mesh.raster import Camera, downsample, rasterize, vertex_normals
 from perceptlab.stimuli.mesh.rig import Rig
 from perceptlab.stimuli.mesh.shading import (
@@ -46,7 +46,6 @@ from perceptlab.stimuli.mesh.shading import (
     eye_terms,
     lid_shadow,
     shade,
-    shade_lids,
 )
 from perceptlab.stimuli.pipeline.build import ClipSpec
 
@@ -165,25 +164,23 @@ class MeshEyes(_View):
     def __init__(self, char: object, height: int, width: int) -> None:
         super().__init__(char, blink_camera(_name(char), height, width))
         mesh, s, cam = self.mesh, SUPERSAMPLE, self.camera
-        lid_v = np.concatenate([mesh.groups[f"lid{k}{n}"] for k in (0, 1) for n in "ul"])
-        is_lid = np.zeros(len(mesh.vertices), bool)
-        is_lid[lid_v] = True
-        lid_tris = np.flatnonzero(is_lid[mesh.triangles].all(axis=1))
-        local = np.full(len(mesh.vertices), -1)
-        local[lid_v] = np.arange(len(lid_v))
-        self._lids = (
-            lid_v,
-            local[mesh.triangles[lid_tris]],
-            mesh.uv[lid_v],
-            mesh.material[lid_tris] == LID_UPPER,
-        )
+        moved = np.zeros(len(mesh.vertices), bool)
+        moved[self.rig.lid_vertices] = True
+        # Triangles a lid state changes: any of their vertices moves.
+        lid_tris = np.flatnonzero(moved[mesh.triangles].any(axis=1))
+        lid_v = np.unique(mesh.triangles[lid_tris])
+        near = np.zeros(len(mesh.vertices), bool)
+        near[lid_v] = True
+        # Their vertices' normals change too: they are summed over every triangle around them.
+        ring = mesh.triangles[near[mesh.triangles].any(axis=1)]
+        self._lids = (lid_v, lid_tris, ring)
         rest = mesh.vertices
         normals = self.rig.rest_normals
         # The box a blink can change: every lid state lies between open and these two.
         reach = [rest[lid_v]]
-        for w, dy in ((1.0, 1.0), (1.0, 0.0)):
+        for w, dy, dx in ((1.0, 1.0, 1.0), (1.0, 0.0, 1.0), (0.5, 1.0, 0.0), (1.0, 1.0, 0.0)):
             v = rest.copy()
-            self.rig.lids(v, w, dy, 1.0)
+            self.rig.lids(v, w, dy, dx)
             reach.append(v[lid_v])
         xs, ys, _ = cam.project(np.concatenate(reach))
         r0 = max(int(np.floor(ys.min() / s)) - 2, 0)
@@ -231,27 +228,31 @@ class MeshEyes(_View):
         """The supersampled box around the eyes for one lid state."""
         mesh, cam = self.mesh, self.camera
         a, b, e, f = self._box
-        idx, tris, uv, upper = self._lids
-        lid = np.concatenate(
-            [
-                lid_points(eye, up, blink, dy, dx).reshape(-1, 3)
-                for eye in mesh.eyes
-                for up in (True, False)
-            ]
+        lid_v, lid_tris, ring = self._lids
+        v = mesh.vertices.copy()
+        self.rig.lids(v, blink, dy, dx)
+        normals = self.rig.rest_normals.copy()
+        face = np.cross(v[ring[:, 1]] - v[ring[:, 0]], v[ring[:, 2]] - v[ring[:, 0]])
+        acc = np.zeros((len(v), 3))
+        for k in range(3):
+            for axis in range(3):
+                acc[:, axis] += np.bincount(ring[:, k], face[:, axis], minlength=len(v))
+        normals[lid_v] = acc[lid_v] / np.maximum(
+            np.linalg.norm(acc[lid_v], axis=1, keepdims=True), 1e-12
         )
-        normals = vertex_normals(lid, tris)
-        x, y, q = cam.project(lid)
-        r = rasterize(x - e, y - a, q, tris, f - e, b - a, depth=self._q)
+        x, y, q = cam.project(v)
+        r = rasterize(x - e, y - a, q, mesh.triangles[lid_tris], f - e, b - a, depth=self._q)
+        r.tri = lid_tris[r.tri]
         img = self._img.copy()
         pix, lit, glint, which, phi, psi = self._eye
         shadow = lid_shadow(mesh, which, phi, psi, EyeState(blink, dy, dx))
         img[pix] = np.clip(lit * shadow[:, None] + glint, 0.0, 1.0) * 255.0
-        colour = shade_lids(self.look, r, tris, lid, normals, uv, upper, cam.eye)
-        img[r.pix] = np.clip(colour, 0.0, 1.0) * 255.0
+        state = EyeState(blink, dy, dx)
+        img[r.pix] = shade(mesh, self.look, self.paint, r, v, normals, cam.eye, state)
         img = img.reshape(b - a, f - e, 3)
         if self.look.outline is not None:
             ids = self._ids.copy()
-            ids[r.pix] = SKIN
+            ids[r.pix] = _ids(mesh.material[r.tri])
             qs = self._q.copy()
             qs[r.pix] = r.q
             img[_outline(ids.reshape(b - a, f - e), qs.reshape(b - a, f - e))] = self.look.outline

@@ -89,8 +89,9 @@ def test_rasterized_sphere_matches_its_projected_disc_and_interpolates_perspecti
 # --- mesh and rig -----------------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("name", sorted(CHARACTERS_3D))
+@pytest.mark.parametrize("name", ["mannequin"])
 def test_every_character_builds_a_closed_outward_mesh_with_its_anchors(name: str) -> None:
+    """The parametric head's own geometry (the hm08 heads: tests/stimuli/mesh/test_hm08.py)."""
     mesh = head_mesh(name)
     sh = mesh.shape
     assert mesh.triangles.min() >= 0 and mesh.triangles.max() < len(mesh.vertices)
