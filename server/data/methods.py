@@ -66,6 +66,7 @@ def gathered(session: Session, slug: str, include_pilot: bool = False) -> Facts:
     prereg = declared.preregistration if declared else status(session, slug)
     facts = Facts(design, screened, declared, prereg)
     experiment = session.scalar(select(Experiment).where(Experiment.slug == slug))
+    assert experiment is not None  # screened_data found its design
     people = session.scalars(
         select(Participant)
         .join(ExperimentVersion)

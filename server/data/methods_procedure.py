@@ -94,7 +94,8 @@ def trial_structure(design: Design) -> str:
 def scale_text(design: Design) -> str:
     """The scale and its anchors: '“How natural…?” on a 7-point scale (1 = …, 7 = …)'."""
     parts = []
-    for scale in design.scales or [design.first_scale]:
+    scales: list[Any] = [*design.scales] if design.scales else [design.first_scale]
+    for scale in scales:
         if scale.type == "likert":
             anchors = ", ".join(f"{k} = {v}" for k, v in sorted(scale.anchors.items()))
             told = f" ({anchors})" if anchors else ""

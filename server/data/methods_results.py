@@ -239,14 +239,15 @@ def plan_text(facts: Facts, result: dict[str, Any]) -> str:
         text += (
             f" The estimated marginal means of {listed([e.replace(':', ' × ') for e in posthoc])}"
             f" were compared pairwise{within}, with "
-            f"{ADJUSTMENTS.get(call.get('adjust'), call.get('adjust'))} and "
+            f"{ADJUSTMENTS.get(str(call.get('adjust')), call.get('adjust'))} and "
             f"{_error_model(meta)}."
         )
     contrasts = call.get("contrasts") or []
     if contrasts:
         text += (
             f" Planned contrasts: {listed(contrasts)}, with "
-            f"{ADJUSTMENTS.get(call.get('contrast_adjust'), 'no correction')} within each family."
+            f"{ADJUSTMENTS.get(str(call.get('contrast_adjust')), 'no correction')} within each "
+            "family."
         )
     return text + f" Tests are two-sided at α = {apa.fmt_prop(ALPHA)}."
 

@@ -82,7 +82,9 @@ def method_section(facts: Facts, result: dict[str, Any]) -> list[Block]:
 
 
 def _excluded(facts: Facts, result: dict[str, Any]) -> list[dict]:
-    return result.get("excluded") if facts.design.trial != "choice" else facts.screened.excluded
+    if facts.design.trial == "choice":
+        return facts.screened.excluded
+    return list(result.get("excluded") or [])
 
 
 def participants(facts: Facts, result: dict[str, Any]) -> list[Block]:
@@ -312,6 +314,8 @@ def statistics_mean(values: list[float]) -> float:
 
 
 def _adaptive_stimuli(design: Design, what: str) -> str:
+    from perceptlab.server.design.choice import Staircase
+
     assert design.adaptive is not None
     lines = []
     for procedure in design.adaptive.procedures:
@@ -321,13 +325,14 @@ def _adaptive_stimuli(design: Design, what: str) -> str:
             else f"{alt.name} at {alt.value}"
             for alt in procedure.alternatives
         ]
-        steps = ", ".join(fmt_num(step, 1) for step in procedure.steps)
-        rule = (
-            f"a {procedure.down}-down-{procedure.up}-up staircase from x = "
-            f"{fmt_num(procedure.start, 1)} (steps {steps})"
-            if procedure.method == "staircase"
-            else "QUEST+"
-        )
+        if isinstance(procedure, Staircase):
+            steps = ", ".join(fmt_num(step, 1) for step in procedure.steps)
+            rule = (
+                f"a {procedure.down}-down-{procedure.up}-up staircase from x = "
+                f"{fmt_num(procedure.start, 1)} (steps {steps})"
+            )
+        else:
+            rule = "QUEST+ (a uniform prior over its threshold and slope grids)"
         stop = procedure.stop
         until = [f"{stop.reversals} reversals"] if getattr(stop, "reversals", None) else []
         until += [f"posterior SD {fmt_num(stop.sd)}"] if getattr(stop, "sd", None) else []

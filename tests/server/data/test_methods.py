@@ -370,3 +370,23 @@ def test_the_command_writes_the_text_and_names_what_is_missing(url, monkeypatch,
     assert _command(monkeypatch, url, "demo", "-o", str(target)) == 0
     assert f"wrote {target}" in capsys.readouterr().err
     assert "The analysis includes 5 participants" in target.read_text(encoding="utf-8")
+
+
+def test_a_quest_procedure_is_described_by_its_own_rules():
+    import yaml
+    from perceptlab.server.data.methods_text import _adaptive_stimuli
+
+    raw = yaml.safe_load((EXPERIMENTS / "blink-duration-2afc.yaml").read_text())
+    staircase = raw["adaptive"]["procedures"][0]
+    for key in ("start", "up", "down", "steps"):
+        staircase.pop(key)
+    staircase.update(
+        method="quest",
+        thresholds={"from": 8, "to": 12, "step": 0.5},
+        slopes=[0.5, 1, 2],
+        stop={"trials": 30, "sd": 0.3},
+    )
+    raw["adaptive"]["procedures"] = [staircase]
+    text = _adaptive_stimuli(Design.model_validate(raw), "blinks")
+    assert "model-from-short (profile = model; QUEST+" in text
+    assert "stopping at posterior SD 0.30 or 30 trials" in text
