@@ -19,6 +19,7 @@ import sys
 import uuid
 import zipfile
 from datetime import UTC, datetime, timedelta
+from pathlib import Path
 
 import pytest
 from helpers.observers import run_staircases
@@ -77,16 +78,57 @@ def _respond(session, participant, answered: list[tuple[Trial, float]]) -> None:
         )
 
 
-def stored_study(url: str, name: str, participants: int | None = None, seed: int = 1) -> str:
-    """A database at `url` holding simulated participants of experiments/NAME.yaml; its slug."""
-    loaded = load_design(EXPERIMENTS / f"{name}.yaml", check_files=False)
+def _staircase_trials(design, person, rng) -> list[tuple[Trial, float]]:
+    """A participant's interleaved staircases, answered by the bots' observer model."""
+    _, rows = run_staircases(design, ChoiceModel.of(design), rng)
+    procedures = {p.name: p for p in design.adaptive.procedures}
+    answered = []
+    for index, row in enumerate(rows):
+        procedure = procedures[row["procedure"]]
+        order = rng.choice(("ab", "ba"))
+        alternatives = [{"name": a.name, "file": "", "stimulus": None, "make": {}}
+                        for a in procedure.alternatives]  # fmt: skip
+        yes_first = (order == "ab") == (procedure.yes_when == alternatives[0]["name"])
+        trial = Trial(participant_id=person.id, index=index, block=1, stimulus=procedure.name,
+                      levels=dict(procedure.levels), practice=False, catch=False,
+                      alternatives=alternatives, order=order, procedure=procedure.name,
+                      x=row["x"])  # fmt: skip
+        answered.append((trial, 1 if bool(row["yes"]) == yes_first else 2))
+    return answered
+
+
+def _scheduled_trials(design, person, ratings, rng) -> list[tuple[Trial, float]]:
+    """A participant's scheduled trials: rated (see `_rating`), or a pair's clip chosen, the
+    design's first alternative (a) more often than the other."""
+    offset = _offset(design, ratings, rng) if design.trial != "choice" else 0.0
+    answered = []
+    for planned in schedule(design, person.seed, person.between):
+        trial = Trial(participant_id=person.id, index=planned.index, block=planned.block,
+                      stimulus=planned.stimulus, levels=dict(planned.levels),
+                      practice=planned.practice, catch=False,
+                      alternatives=list(planned.alternatives) if planned.alternatives else None,
+                      order=planned.order)  # fmt: skip
+        if planned.alternatives is None:
+            value = _rating(design, ratings, planned.levels, offset, rng)
+        else:
+            a_chosen = rng.random() < 0.65
+            value = 1 if a_chosen == (planned.order == "ab") else 2
+        answered.append((trial, value))
+    return answered
+
+
+def stored_study(url: str, name, participants: int | None = None, seed: int = 1) -> str:
+    """A database at `url` holding simulated participants of experiments/NAME.yaml (or of the
+    design file `name`, a Path); its slug."""
+    path = name if isinstance(name, Path) else EXPERIMENTS / f"{name}.yaml"
+    loaded = load_design(path, check_files=False)
     design = loaded.design
     upgrade(url)
     engine = make_engine(url)
     rng = random.Random(seed)
     count = participants or design.target_participants
-    choice = design.trial == "choice"
-    ratings = None if choice or design.simulate is None else RatingModel.of(design)
+    rated = design.trial != "choice" and design.simulate is not None
+    ratings = RatingModel.of(design) if rated else None
     cells = between_cells(design)
     with make_sessionmaker(engine)() as session, session.begin():
         digests = {stimulus.file: f"{i:032x}" for i, stimulus in enumerate(design.every_stimulus)}
@@ -104,32 +146,10 @@ def stored_study(url: str, name: str, participants: int | None = None, seed: int
             )
             session.add(person)
             session.flush()
-            answered = []
-            if choice:
-                model = ChoiceModel.of(design)
-                _, rows = run_staircases(design, model, rng)
-                procedures = {p.name: p for p in design.adaptive.procedures}
-                for index, row in enumerate(rows):
-                    procedure = procedures[row["procedure"]]
-                    order = rng.choice(("ab", "ba"))
-                    alternatives = [{"name": a.name, "file": "", "stimulus": None, "make": {}}
-                                    for a in procedure.alternatives]  # fmt: skip
-                    yes_first = (order == "ab") == (procedure.yes_when == alternatives[0]["name"])
-                    value = 1 if bool(row["yes"]) == yes_first else 2
-                    trial = Trial(participant_id=person.id, index=index, block=1,
-                                  stimulus=procedure.name, levels=dict(procedure.levels),
-                                  practice=False, catch=False, alternatives=alternatives,
-                                  order=order, procedure=procedure.name, x=row["x"])  # fmt: skip
-                    answered.append((trial, value))
+            if design.adaptive is not None:
+                answered = _staircase_trials(design, person, rng)
             else:
-                offset = _offset(design, ratings, rng)
-                for planned in schedule(design, person.seed, person.between):
-                    trial = Trial(participant_id=person.id, index=planned.index,
-                                  block=planned.block, stimulus=planned.stimulus,
-                                  levels=dict(planned.levels), practice=planned.practice,
-                                  catch=False)  # fmt: skip
-                    value = _rating(design, ratings, planned.levels, offset, rng)
-                    answered.append((trial, value))
+                answered = _scheduled_trials(design, person, ratings, rng)
             _respond(session, person, answered)
             if number == count + 1:
                 session.add(Decision(participant_id=person.id, decision="exclude",

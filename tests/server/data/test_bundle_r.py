@@ -16,6 +16,7 @@ import shutil
 import subprocess
 
 import pytest
+from helpers.paths import EXPERIMENTS
 from helpers.psychds import psychds_problems
 from perceptlab.server.data.bundle import write_bundle
 from perceptlab.server.data.bundle_numbers import parse_r_output, tolerance
@@ -65,11 +66,30 @@ DESIGNS = [
     # 13 participants for its multivariate tests
     ("blink-profiles", 14),
     ("blink-duration-2afc", 6),  # staircases: order bias, psychometric fits
+    ("blink-profiles-2afc", 8),  # fixed pairs: binomial tests, Holm over the pairs
 ]
 
 
 @pytest.mark.parametrize(("name", "participants"), DESIGNS)
 def test_analysis_r_prints_every_number_of_the_report(name, participants, tmp_path, r_ready):
+    compared(name, participants, tmp_path)
+
+
+def test_a_kenward_roger_mixed_model_is_reproduced_with_pbkrtest(tmp_path, r_ready):
+    # smile-model-characters with `ddf: kenward-roger` (its stimulus CSV beside it)
+    text = (EXPERIMENTS / "smile-model-characters.yaml").read_text()
+    assert "  random: [participant]\n" in text
+    text = text.replace(
+        "  random: [participant]\n", "  random: [participant]\n  ddf: kenward-roger\n"
+    )
+    (tmp_path / "smile-model-characters.yaml").write_text(text)
+    shutil.copy(EXPERIMENTS / "smile-model-characters.csv", tmp_path)
+    bundle = compared(tmp_path / "smile-model-characters.yaml", 12, tmp_path)
+    assert bundle.declared.call["ddf"] == "kenward-roger"
+
+
+def compared(name, participants: int, tmp_path):
+    """Write the bundle of simulated data of design `name`, run its analysis.R, compare."""
     url = f"sqlite:///{tmp_path / 'data.db'}"
     slug = stored_study(url, name, participants=participants)
     bundle = bundle_of(url, slug)
@@ -100,4 +120,5 @@ def test_analysis_r_prints_every_number_of_the_report(name, participants, tmp_pa
         if abs(value - theirs) > max(rel * abs(theirs), absolute):
             differ.append((key, value, theirs))
     assert differ == []
-    assert "VERSION\tafex" in done.stdout or bundle.declared is None
+    assert "VERSION\tR\t" in done.stdout
+    return bundle
