@@ -131,7 +131,7 @@ def order(design: Design) -> str:
     return text + "."
 
 
-def design_paragraph(design: Design) -> str:
+def design_paragraph(design: Design, result: dict[str, Any]) -> str:
     def one(factor, said: str = "") -> str:
         return f"{len(factor.levels)} ({factor.name}: {', '.join(factor.levels)}{said})"
 
@@ -150,7 +150,30 @@ def design_paragraph(design: Design) -> str:
         )
     dv = design.analysis.dv if design.analysis else "response"
     scale = "the rating" if dv == "response" else dv
-    return f"The study had a {factors} {shape} design; the dependent variable was {scale}."
+    text = f"The study had a {factors} {shape} design; the dependent variable was {scale}."
+    return text + cells_sentence(result)
+
+
+def cells_sentence(result: dict[str, Any]) -> str:
+    """' Each of the 6 cells held 10 participants' means of 3 trials each.' from the ANOVA's
+    own count of trials per cell (`meta.trials_per_cell`); '' where it has none."""
+    cells = (result.get("meta") or {}).get("trials_per_cell") or []
+    if not cells:
+        return ""
+    people = sorted({cell["n_participants"] for cell in cells})
+    each = sorted(
+        {cell["n_trials"] / cell["n_participants"] for cell in cells if cell["n_participants"]}
+    )
+    held = f"{people[0]}" if len(people) == 1 else f"{people[0]} to {people[-1]}"
+    trials = (
+        count(int(each[0]), "trial")
+        if len(each) == 1 and each[0].is_integer()
+        else f"{fmt_num(each[0], 1)} to {fmt_num(each[-1], 1)} trials on average"
+    )
+    return (
+        f" Each of the {len(cells)} cells of the analysis held {held} participants' means, of "
+        f"{trials} each."
+    )
 
 
 def analysis_plan(facts: Facts, result: dict[str, Any]) -> list[Block]:

@@ -199,6 +199,35 @@ def results_section(facts: Facts, result: dict[str, Any]) -> list[Block]:
     return out
 
 
+def contrast_words(spec: str) -> str:
+    """A contrast as `--contrast` writes it, in words.
+
+    >>> contrast_words("profile=model vs others:2,-1,-1")
+    'profile: model vs others (weights 2, −1, −1)'
+    >>> contrast_words("duration|character=poly2")
+    'the polynomial trends of duration up to degree 2, within each level of character'
+    """
+    target, _, body = spec.partition("=")
+    factor, _, by = target.partition("|")
+    within = f", within each level of {by.strip()}" if by else ""
+    body = body.strip()
+    if body.startswith("poly"):
+        degree = body[4:]
+        upto = f" up to degree {degree}" if degree else ""
+        return f"the polynomial trends of {factor.strip()}{upto}{within}"
+    named = []
+    for part in filter(None, (p.strip() for p in body.split(";"))):
+        name, _, weights = part.rpartition(":")
+        shown = ", ".join(w.strip().replace("-", "−") for w in weights.split(","))
+        named.append(f"{name.strip()} (weights {shown})")
+    return f"{factor.strip()}{within}: {'; '.join(named)}"
+
+
+def _dv(meta: dict) -> str:
+    dv = meta.get("dv") or "response"
+    return "ratings" if dv == "response" else f"{dv} values"
+
+
 def plan_text(facts: Facts, result: dict[str, Any]) -> str:
     """The analysis as it was run (the report's call, which the lock compares)."""
     if facts.design.trial == "choice":
@@ -218,14 +247,14 @@ def plan_text(facts: Facts, result: dict[str, Any]) -> str:
         )
     elif meta.get("error") == "pooled":
         text = (
-            f"Each participant's {meta.get('dv')} was averaged per cell. A "
+            f"Each participant's {_dv(meta)} were averaged per cell of the design. A "
             "repeated-measures ANOVA tested every within effect against one pooled "
             "participant × cell error term (as R's aov with Error(participant)); "
             "generalised eta squared (η²G) gives the effect sizes."
         )
     else:
         text = (
-            f"Each participant's {meta.get('dv')} was averaged per cell. A "
+            f"Each participant's {_dv(meta)} were averaged per cell of the design. A "
             "repeated-measures ANOVA (type 3 sums of squares, as afex's aov_ez) tested each "
             "effect, the within effects with Greenhouse–Geisser's correction of the degrees "
             "of freedom where ε < 1; generalised eta squared (η²G) gives the effect sizes."
@@ -245,7 +274,7 @@ def plan_text(facts: Facts, result: dict[str, Any]) -> str:
     contrasts = call.get("contrasts") or []
     if contrasts:
         text += (
-            f" Planned contrasts: {listed(contrasts)}, with "
+            f" Planned contrasts: {'; '.join(contrast_words(c) for c in contrasts)}, with "
             f"{ADJUSTMENTS.get(str(call.get('contrast_adjust')), 'no correction')} within each "
             "family."
         )

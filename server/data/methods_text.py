@@ -76,7 +76,7 @@ def method_section(facts: Facts, result: dict[str, Any]) -> list[Block]:
     out = [Block("h1", "Method"), Block("h2", "Participants"), *participants(facts, result)]
     out += [Block("h2", "Stimuli"), *stimuli(facts)]
     out += [Block("h2", "Procedure"), *procedure(facts)]
-    out += [Block("h2", "Design"), Block("p", design_paragraph(facts.design))]
+    out += [Block("h2", "Design"), Block("p", design_paragraph(facts.design, result))]
     out += [Block("h2", "Analysis plan"), *analysis_plan(facts, result)]
     return out
 

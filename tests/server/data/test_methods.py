@@ -278,7 +278,9 @@ def test_the_demo_s_method_and_results_carry_the_report_s_numbers(url):
     assert "participants started it themselves (Space or a tap)" in text
     assert "No breaks were scheduled" in text
     assert "with Bonferroni's correction" in text
-    assert "model vs others" in text and "not preregistered" in text
+    assert "profile: model vs others (weights 2, −1, −1)" in text
+    assert "not preregistered" in text
+    assert "Each of the 6 cells of the analysis held 10 participants' means, of 3 trials" in text
     assert "The median session lasted 12.0 min (10 completed sessions)" in text
     assert facts.recruited == 11
 
@@ -390,3 +392,14 @@ def test_a_quest_procedure_is_described_by_its_own_rules():
     text = _adaptive_stimuli(Design.model_validate(raw), "blinks")
     assert "model-from-short (profile = model; QUEST+" in text
     assert "stopping at posterior SD 0.30 or 30 trials" in text
+
+
+def test_the_results_module_s_examples():
+    """The docstring examples of methods_results (contrasts in words); the libraries' own are
+    run by tests/test_doctests.py, which walks analysis and stimuli only."""
+    import doctest
+
+    from perceptlab.server.data import methods_results
+
+    outcome = doctest.testmod(methods_results)
+    assert outcome.attempted == 2 and outcome.failed == 0
