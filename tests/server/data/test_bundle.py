@@ -11,6 +11,7 @@ test_bundle_r.py runs the bundle's analysis.R on such studies.
 from __future__ import annotations
 
 import csv
+import dataclasses
 import io
 import json
 import random
@@ -25,6 +26,8 @@ import pytest
 from helpers.observers import run_staircases
 from helpers.paths import EXPERIMENTS
 from helpers.psychds import psychds_problems
+from perceptlab.server.catalog.clips import ClipLibrary, design_files
+from perceptlab.server.catalog.pins import pin
 from perceptlab.server.catalog.registry import _find_or_create_version
 from perceptlab.server.data.bundle import collect, files, write_bundle
 from perceptlab.server.design.loading import load_design
@@ -117,21 +120,31 @@ def _scheduled_trials(design, person, ratings, rng) -> list[tuple[Trial, float]]
     return answered
 
 
-def stored_study(url: str, name, participants: int | None = None, seed: int = 1) -> str:
+def stored_study(
+    url: str, name, participants: int | None = None, seed: int = 1, clips: Path | None = None
+) -> str:
     """A database at `url` holding simulated participants of experiments/NAME.yaml (or of the
-    design file `name`, a Path); its slug."""
+    design file `name`, a Path); its slug. With `clips`, a folder where a small file stands
+    for each clip, pinned by its real digest; without, made-up digests are pinned."""
     path = name if isinstance(name, Path) else EXPERIMENTS / f"{name}.yaml"
     loaded = load_design(path, check_files=False)
     design = loaded.design
+    if clips is not None:
+        for stimulus in design.every_stimulus:
+            (clips / stimulus.file).parent.mkdir(parents=True, exist_ok=True)
+            (clips / stimulus.file).write_bytes(f"the clip {stimulus.id}".encode())
+        loaded = dataclasses.replace(loaded, clip_dir=clips)
     upgrade(url)
     engine = make_engine(url)
     rng = random.Random(seed)
-    count = participants or design.target_participants
+    count = design.target_participants if participants is None else participants
     rated = design.trial != "choice" and design.simulate is not None
     ratings = RatingModel.of(design) if rated else None
     cells = between_cells(design)
     with make_sessionmaker(engine)() as session, session.begin():
         digests = {stimulus.file: f"{i:032x}" for i, stimulus in enumerate(design.every_stimulus)}
+        if clips is not None:
+            digests = pin(ClipLibrary(clips), design_files(design))
         version_id, _ = _find_or_create_version(session, loaded, digests)
         for number in range(count + 2):  # the last two: unfinished, excluded
             started = START + timedelta(hours=number)
@@ -244,3 +257,28 @@ def test_the_command_writes_a_zip(demo, tmp_path):
         names = set(archive.namelist())
     assert "demo-bundle/analysis/analysis.R" in names
     assert "demo-bundle/dataset_description.json" in names
+
+
+def test_the_clips_come_along_under_their_published_names_when_asked(tmp_path):
+    url = f"sqlite:///{tmp_path / 'data.db'}"
+    slug = stored_study(url, "demo", participants=2, clips=tmp_path / "clips")
+    out = write_bundle(bundle_of(url, slug, with_clips=True), tmp_path / "demo-bundle.zip")
+    with zipfile.ZipFile(out) as archive:
+        names = set(archive.namelist())
+        manifest = archive.read("demo-bundle/materials/clips.csv").decode()
+        rows = list(csv.DictReader(io.StringIO(manifest)))
+        assert rows and {row["in_bundle"] for row in rows} == {"true"}
+        for row in rows:  # each clip's bytes, under its published name
+            stimulus = row["stimuli"].split()[0]
+            shipped = archive.read(f"demo-bundle/clips/{row['published_name']}")
+            assert shipped == f"the clip {stimulus}".encode()
+    assert "demo-bundle/analysis/analysis.R" in names
+
+
+def test_an_experiment_without_responses_yet_is_bundled_without_a_report(tmp_path):
+    url = f"sqlite:///{tmp_path / 'data.db'}"
+    slug = stored_study(url, "demo", participants=0)  # only the two left out
+    made = files(bundle_of(url, slug))
+    assert "analysis/analysis.R" not in made and "analysis/report.html" not in made
+    assert b"no responses to analyse yet" in made["analysis/NOT-ANALYSED.txt"]
+    assert b"The report was not made" in made["README.md"]
