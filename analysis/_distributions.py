@@ -8,8 +8,8 @@ CPU, most of a short analysis's start (bench/analysis.py --whole-process). Like
 ``scipy.stats``, a parameter out of range (df <= 0 or NaN) gives NaN, and a statistic below
 the support of F or chi-square gives a tail of 1, an infinite one 0.
 
-Only the studentized range (Tukey's adjustment) still needs :mod:`scipy.stats`, imported by
-the one function that uses it.
+The studentized range (Tukey's adjustment) has no closed form: it is integrated in
+:mod:`perceptlab.analysis.anova._studentized_range`.
 """
 
 from __future__ import annotations

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 from perceptlab.analysis._distributions import t_ppf, t_sf
+from perceptlab.analysis.anova._studentized_range import studentized_range_isf, studentized_range_sf
 from perceptlab.analysis.options import ADJUSTMENTS, P_ADJUSTMENTS
 
 
@@ -27,15 +28,11 @@ def adjust_family(
     with np.errstate(invalid="ignore"):
         p = np.asarray(2 * t_sf(np.abs(t), df))
     if adjust == "tukey":
-        # the studentized range has no closed form in scipy.special: scipy.stats integrates
-        # it, and its import (about 1.5 s of CPU) is paid only by an analysis asking for Tukey
-        from scipy import stats
-
         with np.errstate(invalid="ignore"):
-            p_adj = stats.studentized_range.sf(np.abs(t) * np.sqrt(2), k, df)
+            p_adj = studentized_range_sf(np.abs(t) * np.sqrt(2), k, df)
             # the quantile is a root search: once per distinct df
             uniq, inverse = np.unique(np.asarray(df, dtype=float), return_inverse=True)
-            q = np.asarray(stats.studentized_range.ppf(1 - alpha, k, uniq))
+            q = np.array([studentized_range_isf(alpha, k, d) for d in uniq])
             crit = q[inverse] / np.sqrt(2)
         return p, np.clip(p_adj, 0, 1), crit
     if adjust == "sidak":

@@ -176,8 +176,13 @@ SERVER_USED |= {"perceptlab.server.cli.common"}
 
 @pytest.mark.parametrize(
     "extra",
-    [[], ["--posthoc", "A:B", "--adjust", "holm"], ["--contrast", "A=poly", "--format", "json"]],
-    ids=["anova", "post hocs", "contrasts json"],
+    [
+        [],
+        ["--posthoc", "A:B", "--adjust", "holm"],
+        ["--posthoc", "A,B", "--adjust", "tukey"],  # the studentized range: no scipy.stats
+        ["--contrast", "A=poly", "--format", "json"],
+    ],
+    ids=["anova", "post hocs", "tukey", "contrasts json"],
 )
 def test_analyze_data_imports_no_statistics_package_or_server(extra, small_csv):
     modules = imported(
@@ -186,17 +191,7 @@ def test_analyze_data_imports_no_statistics_package_or_server(extra, small_csv):
     )  # fmt: skip
     assert {"pandas", "numpy", "scipy"} <= packages(modules)  # it did analyse
     assert not packages(modules) & (ANALYSIS_UNUSED | SERVING)
-    assert not [name for name in modules if name.startswith("scipy.stats")]
+    assert not [name for name in modules if name.startswith(("scipy.stats", "scipy.integrate"))]
     server = {name for name in modules if name.startswith("perceptlab.server")}
     assert server <= SERVER_USED, server - SERVER_USED
     assert not [name for name in modules if name.startswith("perceptlab.stimuli")]
-
-
-def test_analyze_data_imports_scipy_stats_only_for_tukey(small_csv):
-    # the studentized range is integrated by scipy.stats: the one path that imports it
-    modules = imported(
-        "-m", "perceptlab", "analyze", "--data", small_csv, "--within", "A,B",
-        "--posthoc", "A", "--adjust", "tukey", says="A",
-    )  # fmt: skip
-    assert [name for name in modules if name.startswith("scipy.stats.")]
-    assert not packages(modules) & (ANALYSIS_UNUSED | SERVING)
