@@ -125,6 +125,10 @@ def analysed(facts: Facts, progress=None) -> dict[str, Any]:
         return choice(facts.design, facts.screened.data)
     from perceptlab.server.planning import reports
 
+    if facts.design.analysis is None:  # as the dashboard's report, which has nothing to run
+        raise ValueError(
+            f"slug: design '{facts.design.slug}' declares no analysis: section to report"
+        )
     if facts.screened.data.empty:
         raise ValueError(f"slug: experiment '{facts.design.slug}' has no responses yet")
     assert facts.declared is not None

@@ -52,9 +52,11 @@ def _mean(design: Design, levels: dict[str, str]) -> float:
     )
 
 
-def store_study(url: str, name: str, participants: int | None = None, seed: int = 3) -> Design:
-    """The design file `name` stored as version 1, and its simulated sessions."""
-    loaded = load_design(EXPERIMENTS / f"{name}.yaml", check_files=False)
+def store_study(
+    url: str, name: str, participants: int | None = None, seed: int = 3, folder=EXPERIMENTS
+) -> Design:
+    """The design file `name` (in `folder`) stored as version 1, and its simulated sessions."""
+    loaded = load_design(folder / f"{name}.yaml", check_files=False)
     design = loaded.design
     rng = random.Random(seed)
     low, high = design.first_scale.bounds
@@ -403,3 +405,18 @@ def test_the_results_module_s_examples():
 
     outcome = doctest.testmod(methods_results)
     assert outcome.attempted == 2 and outcome.failed == 0
+
+
+def test_a_design_without_an_analysis_section_is_refused_by_name(url, tmp_path):
+    import shutil
+
+    import yaml
+
+    raw = yaml.safe_load((EXPERIMENTS / "demo.yaml").read_text())
+    del raw["analysis"]
+    (tmp_path / "demo.yaml").write_text(yaml.safe_dump(raw))
+    shutil.copy(EXPERIMENTS / "demo.csv", tmp_path / "demo.csv")
+    store_study(url, "demo", participants=3, folder=tmp_path)
+    with make_sessionmaker(make_engine(url))() as session:
+        with pytest.raises(ValueError, match="'demo' declares no analysis: section"):
+            methods_text(session, "demo")
