@@ -90,6 +90,9 @@ def test_the_wheel_holds_one_top_level_package_and_its_data(wheel) -> None:
         "perceptlab/web/static/style.css",
         "perceptlab/web/static/favicon.svg",
         "perceptlab/stimuli/data/eyelid_synthetic.csv.gz",
+        "perceptlab/stimuli/mesh/hm08/data/hm08_head.npz",
+        "perceptlab/stimuli/mesh/hm08/data/LICENSE.md",
+        "perceptlab/stimuli/mesh/hm08/data/PROVENANCE.md",
         "perceptlab/migrations/env.py",
         "perceptlab/migrations/script.py.mako",
     ]:

@@ -317,31 +317,28 @@ def shade(
         sh = mesh.shape
         skin = mesh.material[r.tri] == SKIN
         if paint.hair_rgb is not None:
-            hair = _smoothstep(surf[:, 10], -1.0, 2.5)
-            hairy = hair > 0
-            albedo[hairy] += hair[hairy, None] * (
-                paint.hair_rgb * surf[hairy, 11:12] - albedo[hairy]
-            )
+            hairy = np.flatnonzero(surf[:, 10] > -1.0)
+            hair = _smoothstep(surf[hairy, 10], -1.0, 2.5)[:, None]
+            albedo[hairy] += hair * (paint.hair_rgb * surf[hairy, 11:12] - albedo[hairy])
         band = skin & (np.abs(surf[:, 8] - sh.brow_y - 2) < 10) & (surf[:, 9] > -60)
         if band.any():  # brows are painted per pixel: hairs are finer than the mesh
             brow = brow_density(sh, surf[band, 7], surf[band, 8], look.toon)
             strength = 0.95 if look.toon else 0.9
             albedo[band] += (strength * brow)[:, None] * (_c(look.brow) - albedo[band])
         if mesh.lash is not None:  # the lash lines at the lids' margins, painted per pixel
-            upper = surf[:, 13]
-            d = surf[:, 12]
+            near = np.flatnonzero(surf[:, 12] < 1.1)
+            upper, d = surf[near, 13], surf[near, 12]
             line = upper * (1 - _smoothstep(d, 0.5, 1.1)) + (1 - upper) * 0.55 * (
                 1 - _smoothstep(d, 0.15, 0.5)
             )
-            near = line > 0
-            albedo[near] += (line[near] * (0.97 if look.toon else 0.92))[:, None] * (
+            albedo[near] += (line * (0.97 if look.toon else 0.92))[:, None] * (
                 _c(look.lash) - albedo[near]
             )
         if sh.targets is not None:  # the shirt's neckline, per pixel: a round collar
-            x_r, y_r = surf[:, 7], surf[:, 8]
-            shirt = _smoothstep(COLLAR_Y + 0.006 * x_r * x_r - y_r, -1.0, 1.0) * skin
-            worn = shirt > 0
-            albedo[worn] += shirt[worn, None] * (_c(look.shirt) - albedo[worn])
+            low = np.flatnonzero(skin & (surf[:, 8] < COLLAR_Y + 80.0))
+            x_r, y_r = surf[low, 7], surf[low, 8]
+            shirt = _smoothstep(COLLAR_Y + 0.006 * x_r * x_r - y_r, -1.0, 1.0)[:, None]
+            albedo[low] += shirt * (_c(look.shirt) - albedo[low])
         out[rest] = albedo * surf[:, 3:6] + surf[:, 6:7]
     if eye.any():
         r = raster.subset(eye)

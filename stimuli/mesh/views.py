@@ -50,6 +50,9 @@ from perceptlab.stimuli.mesh.shading import (
 from perceptlab.stimuli.pipeline.build import ClipSpec
 
 SUPERSAMPLE = 2
+LARGE_SMILE_HEIGHT = 400
+"""From this clip height up the smile view renders at the clip's size (no supersampling): its
+triangles are then several pixels wide and a frame costs a quarter as much."""
 RENDERERS = {"schematic": "schematic", "mesh": "mesh"}
 """Values of the ``render`` make key (lower-cased spelling → renderer)."""
 INTEROCULAR_FRACTION = 0.44
@@ -102,14 +105,17 @@ def _outline(ids: np.ndarray, q: np.ndarray) -> np.ndarray:
 class _View:
     """A character, its rig and paint, a camera and a background at supersampled size."""
 
-    def __init__(self, char: object, camera: Camera, detail: float = 1.0) -> None:
+    def __init__(
+        self, char: object, camera: Camera, detail: float = 1.0, supersample: int = SUPERSAMPLE
+    ) -> None:
         self.name = _name(char)
         self.char = character3d(self.name)
         self.look = self.char.look
         self.rig = Rig.of(self.name, detail)
         self.mesh = self.rig.mesh
         self.paint = character_paint(self.name, detail)
-        self.camera = camera.scaled(SUPERSAMPLE)
+        self.supersample = supersample
+        self.camera = camera.scaled(supersample)
         self.bg = _background(self.look, self.camera.height, self.camera.width)
 
     def render(
@@ -292,7 +298,8 @@ class MeshFace(_View):
     def __init__(self, char: object, height: int, width: int) -> None:
         # Small frames get a coarser skin grid: triangles of about the same size in pixels.
         detail = float(np.clip(SMILE_DETAIL * 240.0 / height, SMILE_DETAIL, 3.0).round(1))
-        super().__init__(char, smile_camera(_name(char), height, width), detail)
+        ss = 1 if height >= LARGE_SMILE_HEIGHT else SUPERSAMPLE
+        super().__init__(char, smile_camera(_name(char), height, width), detail, ss)
         self._last: tuple[bytes, np.ndarray] | None = None
 
     def draw(
@@ -326,7 +333,7 @@ class MeshFace(_View):
             blink=float(blink), markers=markers, neutral=rest, lower_deg=lo, upper_deg=up
         )
         img, _, _ = self.render(v, EyeState(float(blink)), n)
-        frame = np.clip(downsample(img, SUPERSAMPLE) + 0.5, 0, 255).astype(np.uint8)
+        frame = np.clip(downsample(img, self.supersample) + 0.5, 0, 255).astype(np.uint8)
         self._last = (key, frame)
         return frame.copy()
 

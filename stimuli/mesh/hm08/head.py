@@ -211,6 +211,34 @@ def _opening(v, tris, material, eye: P.Eye):
     return distance
 
 
+def _curtain(skin: np.ndarray, thickness: float) -> tuple[np.ndarray, np.ndarray]:
+    """Long hair: a sheet around the back and sides of the head from the crown's hair down to
+    the shoulders, following the head's width and depth where there is a head."""
+    ys = np.linspace(70.0, -175.0, 34)
+    half_w, half_d, centre = [], [], []
+    for y in ys:
+        band = skin[(np.abs(skin[:, 1] - max(y, -55.0)) < 6.0) & (np.abs(skin[:, 0]) < 95.0)]
+        band = band[band[:, 2] > -230.0]
+        w = float(np.abs(band[:, 0]).max())
+        z0, z1 = float(band[:, 2].min()), -40.0
+        half_w.append(w)
+        half_d.append(0.5 * (z1 - z0))
+        centre.append(0.5 * (z1 + z0))
+
+    # The ears make the widths jagged: a running maximum over 40 mm, then a moving average.
+    def even(a: np.ndarray) -> np.ndarray:
+        a = np.array([a[max(i - 3, 0) : i + 4].max() for i in range(len(a))])
+        return np.convolve(np.pad(a, 3, mode="edge"), np.ones(7) / 7, mode="valid")
+
+    half_w, half_d, centre = even(np.array(half_w)), even(np.array(half_d)), np.array(centre)
+    # It starts inside the scalp's hair and falls away from the head below the ears.
+    out = smoothstep(-ys, -60.0, 10.0)
+    half_w = half_w + 0.5 * thickness + out * (np.maximum(half_w, 80.0) - half_w + 8.0)
+    half_d = half_d + 0.5 * thickness + out * (np.maximum(half_d, 72.0) - half_d + 10.0)
+    phis = np.radians(np.linspace(62.0, 298.0, 44))
+    return P.tube(ys, half_w, half_d, centre, phis=phis)
+
+
 def build(sh):
     """The :class:`~.geometry.Mesh` of the character whose geometry is ``sh`` (``Shape3D``)."""
     from perceptlab.stimuli.mesh.geometry import ANCHOR_OFFSETS, Mesh, hairline
@@ -356,6 +384,15 @@ def build(sh):
         all_uv.append(np.tile([float(k), 0.0], (len(ev), 1)))
         groups[f"eyeball{k}"] = np.arange(count, count + len(ev))
         count += len(ev)
+    if sh.hair == "long":
+        hv, ht = _curtain(v0[skin], sh.hair_thickness)
+        all_v.append(hv)
+        all_t.append(ht + count)
+        all_m.append(np.full(len(ht), P.HAIR, np.int8))
+        all_rest.append(hv)
+        all_uv.append(np.tile([np.pi, 100.0], (len(hv), 1)))
+        groups["hair"] = np.arange(count, count + len(hv))
+        count += len(hv)
     vertices = np.concatenate(all_v)
     n_all = len(vertices)
     triangles = np.concatenate(all_t)
@@ -370,9 +407,10 @@ def build(sh):
     lower_neck = full(
         np.clip(w["head_total"] + w["neck03"] + w["neck02"] + 0.5 * w["neck01"], 0, 1)
     )
-    for k in (0, 1):  # eyeballs are rigid with the head
-        upper_neck[groups[f"eyeball{k}"]] = 1.0
-        lower_neck[groups[f"eyeball{k}"]] = 1.0
+    for key in ("eyeball0", "eyeball1", "hair"):  # rigid with the head
+        if key in groups:
+            upper_neck[groups[key]] = 1.0
+            lower_neck[groups[key]] = 1.0
     weights["upper_neck"], weights["lower_neck"] = upper_neck, lower_neck
     face_skin = np.flatnonzero(on_skin & (v0[:, 1] > -150.0))
     groups["skin"] = face_skin
