@@ -85,7 +85,12 @@ def multivariate(result: dict) -> list[Block]:
         return []
     return [
         Block("p", "Multivariate tests of the within effects with more than one df:"),
-        Block("list", items=[f"{row['effect']}: {apa.multivariate_line(row)}" for row in rows]),
+        Block(
+            "list",
+            items=[
+                f"{row['effect'].replace(':', ' × ')}: {apa.multivariate_line(row)}" for row in rows
+            ],
+        ),
     ]
 
 

@@ -183,7 +183,7 @@ def check_tests(text: str, result: dict) -> None:
 
 
 PILLAI = re.compile(
-    rf"^- (?P<effect>\S+): Pillai = (?P<V>{NUMBER}), F\((?P<df1>{NUMBER}), (?P<df2>{NUMBER})\) = "
+    rf"^- (?P<effect>.+?): Pillai = (?P<V>{NUMBER}), F\((?P<df1>{NUMBER}), (?P<df2>{NUMBER})\) = "
     rf"(?P<F>{NUMBER}), p (?P<rel>[<=]) (?P<p>{NUMBER})$"
 )
 
@@ -199,7 +199,7 @@ def check_multivariate(lines: list[str], result: dict) -> None:
     for line in lines:
         shown = PILLAI.match(line)
         assert shown is not None, line
-        row = rows[shown["effect"]]
+        row = rows[shown["effect"].replace(" × ", ":")]
         assert _close(shown["V"], row["statistic"], 2) and _close(shown["F"], row["F"], 2)
         assert (float(shown["df1"]), float(shown["df2"])) == (row["df1"], row["df2"])
         if shown["rel"] == "<":
