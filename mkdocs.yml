@@ -116,3 +116,4 @@ nav:
       - Scaling: explanation/scaling.md
       - Benchmarks: explanation/benchmarks.md
       - Statistics: explanation/statistics.md
+      - Faces: explanation/faces.md
