@@ -376,37 +376,6 @@ def test_the_command_writes_the_text_and_names_what_is_missing(url, monkeypatch,
     assert "The analysis includes 5 participants" in target.read_text(encoding="utf-8")
 
 
-def test_a_quest_procedure_is_described_by_its_own_rules():
-    import yaml
-    from perceptlab.server.data.methods_text import _adaptive_stimuli
-
-    raw = yaml.safe_load((EXPERIMENTS / "blink-duration-2afc.yaml").read_text())
-    staircase = raw["adaptive"]["procedures"][0]
-    for key in ("start", "up", "down", "steps"):
-        staircase.pop(key)
-    staircase.update(
-        method="quest",
-        thresholds={"from": 8, "to": 12, "step": 0.5},
-        slopes=[0.5, 1, 2],
-        stop={"trials": 30, "sd": 0.3},
-    )
-    raw["adaptive"]["procedures"] = [staircase]
-    text = _adaptive_stimuli(Design.model_validate(raw), "blinks")
-    assert "model-from-short (profile = model; QUEST+" in text
-    assert "stopping at posterior SD 0.30 or 30 trials" in text
-
-
-def test_the_results_module_s_examples():
-    """The docstring examples of methods_results (contrasts in words); the libraries' own are
-    run by tests/test_doctests.py, which walks analysis and stimuli only."""
-    import doctest
-
-    from perceptlab.server.data import methods_results
-
-    outcome = doctest.testmod(methods_results)
-    assert outcome.attempted == 2 and outcome.failed == 0
-
-
 def test_a_design_without_an_analysis_section_is_refused_by_name(url, tmp_path):
     import shutil
 

@@ -1,7 +1,8 @@
 """`perceptlab methods` of the thesis's adaptive 2AFC design, blink-duration-2afc: 20 bots
 (its `simulate:` observers) run its staircases through the server, and the Results' order
 bias and pooled thresholds are the choice report's (`perceptlab analyze SLUG --format json`)
-at the text's rounding."""
+at the text's rounding; a QUEST+ procedure described by its own rules; the Results module's
+docstring examples."""
 
 from __future__ import annotations
 
@@ -11,8 +12,10 @@ import re
 
 import pytest
 from helpers.observers import DEMO
+from helpers.paths import EXPERIMENTS
 from helpers.servers import LiveServer
 from perceptlab.server.data.methods import gathered, written
+from perceptlab.server.design.schema import Design
 from perceptlab.server.planning.bots import simulate
 from perceptlab.server.planning.choice_analysis import analysed, report_json
 from perceptlab.server.store.db import make_engine, make_sessionmaker
@@ -91,3 +94,34 @@ def test_the_2afc_design_s_results_are_the_choice_report_s(tmp_path, sqlite_url)
     assert "20 people started the study" in methods and "20 completed it" in methods
     assert "simulated participants" in methods  # the bots are said to be bots
     assert "The analysis includes 20 participants" in methods
+
+
+def test_a_quest_procedure_is_described_by_its_own_rules():
+    import yaml
+    from perceptlab.server.data.methods_text import _adaptive_stimuli
+
+    raw = yaml.safe_load((EXPERIMENTS / "blink-duration-2afc.yaml").read_text())
+    staircase = raw["adaptive"]["procedures"][0]
+    for key in ("start", "up", "down", "steps"):
+        staircase.pop(key)
+    staircase.update(
+        method="quest",
+        thresholds={"from": 8, "to": 12, "step": 0.5},
+        slopes=[0.5, 1, 2],
+        stop={"trials": 30, "sd": 0.3},
+    )
+    raw["adaptive"]["procedures"] = [staircase]
+    text = _adaptive_stimuli(Design.model_validate(raw), "blinks")
+    assert "model-from-short (profile = model; QUEST+" in text
+    assert "stopping at posterior SD 0.30 or 30 trials" in text
+
+
+def test_the_results_module_s_examples():
+    """The docstring examples of methods_results (contrasts in words); the libraries' own are
+    run by tests/test_doctests.py, which walks analysis and stimuli only."""
+    import doctest
+
+    from perceptlab.server.data import methods_results
+
+    outcome = doctest.testmod(methods_results)
+    assert outcome.attempted == 2 and outcome.failed == 0
