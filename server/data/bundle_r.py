@@ -61,8 +61,8 @@ def r_value(value: Any) -> str:
         escaped = value.replace("\\", "\\\\").replace('"', '\\"')
         return f'"{escaped}"'
     if isinstance(value, dict):
-        items = ", ".join(f"`{key}` = {r_value(item)}" for key, item in value.items())
-        return f"list({items})"
+        named = ", ".join(f"`{key}` = {r_value(item)}" for key, item in value.items())
+        return f"list({named})"
     items = list(value)
     if not items:
         return "character(0)"
