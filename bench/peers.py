@@ -276,7 +276,13 @@ async def measure(peers: dict[str, Peer], args: argparse.Namespace) -> dict:
     """For each concurrency: C places in flight per platform, the platforms taking turns."""
     results: dict = {}
     for concurrency in args.concurrency:
-        limits = httpx.Limits(max_connections=concurrency, max_keepalive_connections=concurrency)
+        # Idle connections are dropped after 1 s, before any server's keep-alive timeout
+        # (gunicorn's 2 s, uvicorn's 5 s) can close one under a request: between its rounds a
+        # platform's connections idle, and a request sent on one the server is closing fails
+        # (a browser would resend it; this client counts it as an error).
+        limits = httpx.Limits(
+            max_connections=concurrency, max_keepalive_connections=concurrency, keepalive_expiry=1.0
+        )
         transports = {name: httpx.AsyncHTTPTransport(limits=limits) for name in peers}
         gates = {name: Gate() for name in peers}
         errors: dict[str, list[str]] = {name: [] for name in peers}
