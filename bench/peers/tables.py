@@ -118,7 +118,8 @@ def report(
             f"- {NAMES[name]}: {acknowledged} acknowledged, {count['stored']} stored, "
             f"{count['duplicated']} duplicated"
             + (f", errors: {errors[:3]}" if errors else "")
-            + (" - each exactly once" if exact else " - MISMATCH")
+            + (" - each exactly once" if exact else "")
+            + (" - MISMATCH" if count["stored"] != acknowledged or count["duplicated"] else "")
         )
         count["acknowledged"] = acknowledged
     data["rounds"] = [
