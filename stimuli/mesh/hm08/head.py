@@ -412,7 +412,8 @@ def build(sh):
             upper_neck[groups[key]] = 1.0
             lower_neck[groups[key]] = 1.0
     weights["upper_neck"], weights["lower_neck"] = upper_neck, lower_neck
-    face_skin = np.flatnonzero(on_skin & (v0[:, 1] > -150.0))
+    # The skin the smile moves and the cameras frame: the head down to just below the chin.
+    face_skin = np.flatnonzero(on_skin & (v0[:, 1] > chin - 25.0))
     groups["skin"] = face_skin
     groups["head"] = np.flatnonzero(upper_neck > 0.5)
     groups["neck"] = np.flatnonzero((lower_neck > 0.5) & (upper_neck <= 0.5))
