@@ -184,8 +184,11 @@ def _analysis(bundle: Bundle) -> tuple[dict[str, File], dict[str, float | None] 
     """The report, perceptlab's results and numbers, and analysis.R; or, when the data do not
     allow the analysis yet, a note saying why (the third item: README's line about it)."""
     from perceptlab.server.data import bundle_numbers, bundle_r
+    from perceptlab.server.data.bundle_r_exclusions import exclusion_settings
 
     responses = f"data/{file_name(bundle.slug, 'responses')}"
+    people = f"data/{file_name(bundle.slug, 'participants')}"
+    checks = exclusion_settings(people, [(v.number, v.design) for v in bundle.versions])
     out: dict[str, File] = {}
     try:
         if bundle.declared is None:
@@ -198,9 +201,8 @@ def _analysis(bundle: Bundle) -> tuple[dict[str, File], dict[str, float | None] 
             html = choice_analysis.report_html(design, data, result)
             results = choice_analysis.report_json(result, bundle.screened.excluded).encode()
             numbers = bundle_numbers.choice_numbers(result)
-            script = bundle_r.choice_script(
-                bundle.slug, responses, choice_analysis.report_options(design)
-            )
+            options = choice_analysis.report_options(design)
+            script = bundle_r.choice_script(bundle.slug, responses, options, checks)
         else:
             from perceptlab.analysis.report.html import to_html
             from perceptlab.server.planning import reports
@@ -215,7 +217,7 @@ def _analysis(bundle: Bundle) -> tuple[dict[str, File], dict[str, float | None] 
             results = _json(result)
             numbers = bundle_numbers.rating_numbers(result)
             levels = {factor.name: list(factor.levels) for factor in declared.design.factors}
-            script = bundle_r.ratings_script(bundle.slug, responses, declared.call, levels)
+            script = bundle_r.ratings_script(bundle.slug, responses, declared.call, levels, checks)
     except ValueError as error:
         note = f"The report was not made: {error}."
         out["analysis/NOT-ANALYSED.txt"] = (note + "\n").encode()

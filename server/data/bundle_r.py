@@ -16,6 +16,7 @@ import math
 from typing import Any
 
 from perceptlab.server.data.bundle_r_choice import CHOICE_R
+from perceptlab.server.data.bundle_r_exclusions import EXCLUSIONS_R
 from perceptlab.server.data.bundle_r_ratings import RATINGS_R
 
 # The R packages each kind of script loads (the README lists them with the versions checked).
@@ -97,9 +98,12 @@ def _contrasts(specs: list[str]) -> list[dict]:
     return out
 
 
-def ratings_script(slug: str, responses: str, call: dict[str, Any], levels: dict) -> str:
+def ratings_script(
+    slug: str, responses: str, call: dict[str, Any], levels: dict, checks: dict | None = None
+) -> str:
     """The script of a rating design analysed by ``analyze(frame, **call)``; ``levels``: each
-    factor's levels in the design's order."""
+    factor's levels in the design's order; ``checks``: the settings of the exclusion rules'
+    recomputation (`bundle_r_exclusions.exclusion_settings`; None: not recomputed)."""
     model = call.get("model") or ("univariate" if call.get("error") == "pooled" else "multivariate")
     simple = call.get("simple") or False
     settings = {
@@ -121,11 +125,14 @@ def ratings_script(slug: str, responses: str, call: dict[str, Any], levels: dict
     libraries = LIBRARIES
     if model == "mixed" and settings["DDF"] == "kenward-roger":
         libraries += "\nsuppressPackageStartupMessages(library(pbkrtest))  # Kenward-Roger df"
-    return _script(slug, responses, libraries, settings, RATINGS_R)
+    return _script(slug, responses, libraries, settings, RATINGS_R, checks)
 
 
-def choice_script(slug: str, responses: str, options: dict[str, Any]) -> str:
-    """The script of a choice design's report with `choice_analysis.report_options`."""
+def choice_script(
+    slug: str, responses: str, options: dict[str, Any], checks: dict | None = None
+) -> str:
+    """The script of a choice design's report with `choice_analysis.report_options`
+    (``checks`` as for :func:`ratings_script`)."""
     settings = {
         "GROUP": options.get("group"),
         "FUNCTION": options.get("function", "logistic"),
@@ -134,12 +141,18 @@ def choice_script(slug: str, responses: str, options: dict[str, Any]) -> str:
         "CI": 0.95,
         "PAIR_ADJUST": "holm",  # the choice report's adjustment over the pairs
     }
-    return _script(slug, responses, "", settings, CHOICE_R)
+    return _script(slug, responses, "", settings, CHOICE_R, checks)
 
 
-def _script(slug: str, responses: str, libraries: str, settings: dict, body: str) -> str:
+def _script(
+    slug: str, responses: str, libraries: str, settings: dict, body: str, checks: dict | None
+) -> str:
     lines = [_head(slug, responses, libraries), "# ---- the declared analysis " + "-" * 60]
-    lines += [f"{name} <- {r_value(value)}" for name, value in settings.items()]
+    lines += [
+        f"{name} <- {r_value(value)}" for name, value in {**settings, **(checks or {})}.items()
+    ]
+    if checks:
+        lines.append(EXCLUSIONS_R)
     packages = RATING_PACKAGES if body is RATINGS_R else CHOICE_PACKAGES
     listed = "".join(f', {name} = version_of("{name}")' for name in packages)
     footer = (

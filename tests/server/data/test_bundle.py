@@ -4,7 +4,8 @@ the Psych-DS rules, the panel's ids left out, the clip manifest, the lock, the z
 :func:`stored_study` puts simulated participants of a design from experiments/ into a database
 as the server stores them (a version, participants with their scheduled trials and responses,
 the adaptive procedures' trials answered by the bots' observer model), plus one participant who
-never finished and one the experimenter excluded, so that the exclusions are in the bundle;
+never finished, one the experimenter excluded and one who rated a clip before its end, so that
+the exclusions are in the bundle;
 test_bundle_r.py runs the bundle's analysis.R on such studies.
 """
 
@@ -58,8 +59,9 @@ def _offset(design, model, rng):
     return rng.gauss(0, (high - low) / 10)
 
 
-def _respond(session, participant, answered: list[tuple[Trial, float]]) -> None:
-    """Store the trials, then a response to each (one flush: ids for all of them at once)."""
+def _respond(session, participant, answered: list[tuple[Trial, float]], unplayed=False) -> None:
+    """Store the trials, then a response to each (one flush: ids for all of them at once);
+    `unplayed`: the last one rated before its clip had played to its end."""
     session.add_all([trial for trial, _ in answered])
     session.flush()
     at = participant.started_at
@@ -74,7 +76,10 @@ def _respond(session, participant, answered: list[tuple[Trial, float]]) -> None:
                 rt_ms=900.0,
                 plays=1,
                 shown_at=at,
-                rating_enabled_at=at + timedelta(seconds=1),  # the clip played to its end
+                # the clip played to its end: the rating was enabled
+                rating_enabled_at=None
+                if unplayed and trial is answered[-1][0]
+                else at + timedelta(seconds=1),
                 responded_at=at + timedelta(seconds=2),
                 received_at=at + timedelta(seconds=2),
             )
@@ -146,7 +151,7 @@ def stored_study(
         if clips is not None:
             digests = pin(ClipLibrary(clips), design_files(design))
         version_id, _ = _find_or_create_version(session, loaded, digests)
-        for number in range(count + 2):  # the last two: unfinished, excluded
+        for number in range(count + 3):  # the last three: unfinished, excluded, unplayed
             started = START + timedelta(hours=number)
             person = Participant(
                 version_id=version_id,
@@ -163,7 +168,7 @@ def stored_study(
                 answered = _staircase_trials(design, person, rng)
             else:
                 answered = _scheduled_trials(design, person, ratings, rng)
-            _respond(session, person, answered)
+            _respond(session, person, answered, unplayed=number == count + 2)
             if number == count + 1:
                 session.add(Decision(participant_id=person.id, decision="exclude",
                                      reason="reported a broken screen"))  # fmt: skip
@@ -178,7 +183,7 @@ def bundle_of(url: str, slug: str, **options):
 
 @pytest.fixture(scope="module")
 def demo(tmp_path_factory):
-    """The demo's bundle, as a folder, from 8 simulated participants (and the two left out)."""
+    """The demo's bundle, as a folder, from 8 simulated participants (and three left out)."""
     root = tmp_path_factory.mktemp("bundle")
     url = f"sqlite:///{root / 'data.db'}"
     slug = stored_study(url, "demo", participants=8)
@@ -206,6 +211,7 @@ def test_the_exclusions_say_who_was_left_out_and_why(demo):
     assert [row["reason"] for row in rows] == [
         "session not completed",
         "excluded by the experimenter: reported a broken screen",
+        "rated a clip that had not played to its end",
     ]
     result = json.loads((out / "analysis/results.json").read_text())
     assert result["meta"]["n_participants"] == 8  # the report analysed the others
@@ -277,7 +283,7 @@ def test_the_clips_come_along_under_their_published_names_when_asked(tmp_path):
 
 def test_an_experiment_without_responses_yet_is_bundled_without_a_report(tmp_path):
     url = f"sqlite:///{tmp_path / 'data.db'}"
-    slug = stored_study(url, "demo", participants=0)  # only the two left out
+    slug = stored_study(url, "demo", participants=0)  # only the three left out
     made = files(bundle_of(url, slug))
     assert "analysis/analysis.R" not in made and "analysis/report.html" not in made
     assert b"no responses to analyse yet" in made["analysis/NOT-ANALYSED.txt"]

@@ -12,6 +12,8 @@ df, as test_posthoc.py). Skipped, saying why, where R or one of its packages is 
 
 from __future__ import annotations
 
+import csv
+import io
 import shutil
 import subprocess
 
@@ -121,4 +123,11 @@ def compared(name, participants: int, tmp_path):
             differ.append((key, value, theirs))
     assert differ == []
     assert "VERSION\tR\t" in done.stdout
+    # the design's rules, applied again by R to the data, leave out whom the report left out
+    text = (out / "analysis" / "exclusions.csv").read_text()
+    listed = [tuple(row) for row in csv.reader(io.StringIO(text))][1:]
+    lines = done.stdout.splitlines()
+    again = [tuple(line.split("\t")[1:]) for line in lines if line.startswith("EXCLUDED\t")]
+    assert again == listed
+    assert len(listed) == 3 and "exclude others" not in done.stderr
     return bundle
