@@ -68,6 +68,10 @@ def readme(
             "within cell is left out, as afex does), and the declared model fitted."
         ),
         "",
+        "It also applies the design's exclusion rules again to `data/` (and the decisions "
+        "recorded there) and prints whom they leave out as `EXCLUDED<TAB>participant<TAB>reason` "
+        "lines, with a warning where that differs from `analysis/exclusions.csv`.",
+        "",
     ]
     if choice:
         lines += [
