@@ -91,9 +91,9 @@ def readme(
     checked = ", ".join(f"{name} {version}" for name, version in CHECKED_WITH.items())
     lines += [
         f"Checked with: {checked}. The script prints the versions it ran with (`VERSION` "
-        "lines). Agreement expected: 1e-6 relative for the ANOVA, post hocs, contrasts and "
-        "binomial tests, 1e-4 for a mixed model (lme4's optimiser) and for Tukey-adjusted p "
-        "at few df (R's ptukey).",
+        "lines). Agreement expected: 1e-6 relative for the ANOVA, post hocs, contrasts, "
+        "descriptives and binomial tests, 1e-4 for a mixed model (lme4's optimiser), 5e-3 "
+        "for Tukey-adjusted p at few df (R's ptukey).",
         "",
         "## Participants",
         "",
