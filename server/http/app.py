@@ -16,6 +16,7 @@ from perceptlab.server.http.design_watch import watching
 from perceptlab.server.http.errors import install_error_handlers
 from perceptlab.server.http.logs import redact_logs
 from perceptlab.server.http.routes import admin, api, pages, people
+from perceptlab.server.http.save_route import install_save_route
 from perceptlab.server.http.security import install_security
 from perceptlab.server.http.throttle import install_throttles
 from perceptlab.server.store.db import Database, make_engine
@@ -65,4 +66,5 @@ def create_app(settings: Settings | None = None, *, log_problems: bool = True) -
     app.include_router(people.router)
     app.include_router(pages.router)
     app.include_router(admin.router)
+    install_save_route(app)  # in front of the API's save route (`save_route.py`)
     return app

@@ -30,11 +30,12 @@ from sqlalchemy.dialects import postgresql, sqlite
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session, aliased
 
-# The participants this process has seen: token -> (design version id, number of trials).
-# Neither ever changes once a session has started, so every instance may keep its own copy.
+# The participants this process has seen: token -> (their design version's design, number of
+# trials). Neither ever changes once a session has started, so every instance may keep its own
+# copy.
 # Participants of adaptive designs are never in it: their trials are created as they answer,
 # each in the transaction storing the answer before it (`_save_adaptive`).
-_known: dict[str, tuple[int, int]] = {}
+_known: dict[str, tuple[Design, int]] = {}
 _KNOWN_MAX = 100_000  # about 10 MB; emptied when full (a miss costs one slow-path save)
 
 
@@ -59,28 +60,28 @@ def save_response(
     not due, a completed session, a token this process has not seen yet) goes through
     :func:`_save_checked`, which says why or answers with the stored row.
     """
-    with Session(connection, expire_on_commit=False) as session:  # used only when needed
-        known = _known.get(token)
-        if known is not None:
-            version_id, total = known
-            if _value_refusal(design_of(version_id, session), sent) is None:
-                received_at = utcnow()
-                params = {name: getattr(sent, name) for name in RECORDED}
-                params.update(
-                    token=token,
+    known = _known.get(token)
+    if known is not None:
+        design, total = known
+        if _value_refusal(design, sent) is None:
+            received_at = utcnow()
+            params = {name: getattr(sent, name) for name in RECORDED}
+            params.update(
+                token=token,
+                trial_index=sent.trial_index,
+                idempotency_key=sent.idempotency_key,
+                received_at=received_at,
+            )
+            statement = _insert_if_due(connection.dialect.name)
+            if connection.execute(statement, params).first() is not None:
+                return ResponsePublic(
                     trial_index=sent.trial_index,
-                    idempotency_key=sent.idempotency_key,
+                    value=sent.value,
                     received_at=received_at,
+                    duplicate=False,
+                    next_index=_due(sent.trial_index + 1, total),
                 )
-                statement = _insert_if_due(connection.dialect.name)
-                if connection.execute(statement, params).first() is not None:
-                    return ResponsePublic(
-                        trial_index=sent.trial_index,
-                        value=sent.value,
-                        received_at=received_at,
-                        duplicate=False,
-                        next_index=_due(sent.trial_index + 1, total),
-                    )
+    with Session(connection, expire_on_commit=False) as session:  # only off the fast path
         return _save_checked(session, token, design_of, sent, clips)
 
 
@@ -156,7 +157,7 @@ def _save_checked(
     if design.adaptive is None:
         if len(_known) >= _KNOWN_MAX:
             _known.clear()
-        _known[token] = (participant.version_id, total)
+        _known[token] = (design, total)
     if trial_id is None:
         raise Refusal(
             "not_found", "trial_index", f"this participant has no trial {sent.trial_index}"
