@@ -3,8 +3,8 @@
 
 They are the functions :mod:`scipy.stats` itself calls (``t.sf`` is ``stdtr(df, -x)``,
 ``t.ppf`` is ``stdtrit``, ``f.sf`` is ``fdtrc``, ``chi2.sf`` is ``chdtrc``), so the numbers
-are the same to the last bit; what is left out is :mod:`scipy.stats`' import, about 1.5 s of
-CPU, most of a short analysis's start (bench/analysis.py --whole-process). Like
+are the same to the last bit; what is left out is :mod:`scipy.stats`' import, about 1.4 s of
+CPU here, half of a short analysis's former start (bench/README.md, the analysis's start). Like
 ``scipy.stats``, a parameter out of range (df <= 0 or NaN) gives NaN, and a statistic below
 the support of F or chi-square gives a tail of 1, an infinite one 0.
 

@@ -1,7 +1,7 @@
 """The studentized range's upper tail and quantile (Tukey's adjustment) by fixed quadrature.
 
 ``scipy.stats.studentized_range`` integrates the same double integral adaptively, but its
-import (scipy.stats, about 1.5 s of CPU) would be most of a short analysis's start. Here
+import (scipy.stats, about 1.4 s of CPU here) was half of a short analysis's start. Here
 
     P(Q_{k, df} > q) = int_0^inf f_df(s) (1 - W_k(q s)) ds,
     1 - W_k(r) = k int phi(z) [(1 - Phi(z))^(k-1) - (Phi(z + r) - Phi(z))^(k-1)] dz
