@@ -18,11 +18,11 @@ import shutil
 import subprocess
 
 import pytest
+from helpers.bundles import bundle_of, stored_study
 from helpers.paths import EXPERIMENTS
 from helpers.psychds import psychds_problems
 from perceptlab.server.data.bundle import write_bundle
 from perceptlab.server.data.bundle_numbers import parse_r_output, tolerance
-from test_bundle import bundle_of, stored_study
 
 pytestmark = pytest.mark.slow  # R starts afex and lme4 for each design: 5-25 s apiece
 
