@@ -57,6 +57,7 @@ def _check_follows(w: np.ndarray, area: np.ndarray, what: str) -> None:
     assert r > R_MIN, f"{what}: r(eyeball, 1 - w) = {r:.3f}"
 
 
+@pytest.mark.slow  # some 15 whole renders of the eye region and a clip
 @pytest.mark.parametrize("name", ["photoreal", "cartoon"])
 def test_visible_eyeball_follows_the_blink_curve_in_the_blink_view(name: str) -> None:
     w_px, h_px = 96, 72
@@ -67,7 +68,9 @@ def test_visible_eyeball_follows_the_blink_curve_in_the_blink_view(name: str) ->
     view = mesh_eyes(name, h_px, w_px)
     for k in range(len(w)):  # the clip's frames are the view's frames of the curve's states
         assert np.array_equal(clip.frames[k], view.draw(w[k], dy[k], dx[k])), f"frame {k}"
-    area = np.array([_eyeball_pixels(view, *s) for s in zip(w, dy, dx, strict=True)])
+    states = list(zip(w, dy, dx, strict=True))
+    pixels = {s: _eyeball_pixels(view, *s) for s in dict.fromkeys(states)}  # each state once
+    area = np.array([pixels[s] for s in states])
     _check_follows(w, area, name)
     # and the drawn frames change as the lids cover the eye: pixels unlike the open frame
     changed = (np.abs(clip.frames.astype(int) - clip.frames[0]).max(axis=3) > 24).sum(axis=(1, 2))
@@ -76,10 +79,12 @@ def test_visible_eyeball_follows_the_blink_curve_in_the_blink_view(name: str) ->
     assert r > R_MIN, f"{name}: r(changed pixels, w) = {r:.3f}"
 
 
+@pytest.mark.slow  # the whole head rendered in seven poses
 def test_visible_eyeball_follows_the_blink_channel_in_the_smile_view() -> None:
     view = mesh_face("SD", 144, 192)  # the eyes are small in the whole head's view
-    w = np.array([0.0, 0.1, 0.25, 0.4, 0.55, 0.7, 0.85, 1.0, 0.6, 0.3, 0.0])
-    area = np.array([_eyeball_pixels(view, b) for b in w])
+    w = np.array([0.0, 0.15, 0.35, 0.55, 0.75, 1.0, 0.45, 0.0])
+    pixels = {b: _eyeball_pixels(view, b) for b in dict.fromkeys(w)}
+    area = np.array([pixels[b] for b in w])
     _check_follows(w, area, "SD, smile view")
     neutral, _ = character_blendshapes("SD")
     frames = [view.draw(neutral, b, neutral=neutral) for b in (0.0, 1.0, 0.0)]

@@ -44,13 +44,17 @@ def _specs() -> list[ClipSpec]:
 def _find(sheet: np.ndarray, tile: np.ndarray) -> list[tuple[int, int]]:
     """Every (row, column) where ``tile`` lies in ``sheet`` pixel for pixel."""
     h, w, _ = tile.shape
-    first = np.all(sheet == tile[0, 0], axis=2)
+    rows, cols = sheet.shape[0] - h + 1, sheet.shape[1] - w + 1
+    if rows < 1 or cols < 1:
+        return []
+    # candidates: the corners and the centre of the tile all match (a few vectorised compares)
+    hit = np.ones((rows, cols), bool)
+    for y, x in ((0, 0), (h // 2, w // 2), (h - 1, w - 1), (0, w - 1), (h - 1, 0)):
+        hit &= np.all(sheet[y : y + rows, x : x + cols] == tile[y, x], axis=2)
     return [
         (int(y), int(x))
-        for y, x in zip(*np.nonzero(first), strict=True)
-        if y + h <= sheet.shape[0]
-        and x + w <= sheet.shape[1]
-        and np.array_equal(sheet[y : y + h, x : x + w], tile)
+        for y, x in zip(*np.nonzero(hit), strict=True)
+        if np.array_equal(sheet[y : y + h, x : x + w], tile)
     ]
 
 
@@ -121,6 +125,7 @@ def test_the_sheet_places_every_frame_in_a_grid_under_its_row_label() -> None:
     assert label_band.min() < BACKGROUND - 100
 
 
+@pytest.mark.slow  # builds a character's mesh views
 def test_a_blink_row_in_the_mesh_renderer_shows_the_whole_head_at_rest() -> None:
     frames = face_frames(SheetFace("cartoon", "blink", "mesh"), W, H)
     assert frames[3][1] == "whole head (no smile)"
