@@ -1,7 +1,7 @@
 """Benchmark: perceptlab against psiTurk 3.3.1 and oTree 6, one server process each on the same
 PostgreSQL, driven by the same client; prints trials stored per second, the ratios
 perceptlab/psiTurk and perceptlab/oTree (medians of the rounds), server and PostgreSQL CPU per
-stored trial, session-start p50 and trial p50/p99, and every round's figures.
+stored trial, the start's p50 and a trial's p50/p99, and every round's figures.
 
     .venv/bin/python bench/peers.py [--rounds 5] [--seconds 30] [--concurrency 10,50]
                                     [--only perceptlab,psiturk,otree] [--json FILE]
@@ -162,8 +162,8 @@ class Peer:
         return f"{scheme}://postgres@127.0.0.1:5432/{self.database}"
 
     def new_otree_session(self, participants: int) -> str:
-        """A new oTree session of `participants` (made, as `otree create_session` makes it, with
-        every round's rows up front); its session-wide link's code."""
+        """New oTree participants, `participants` of them, made as its `create_session` command
+        makes them (every round's rows up front); the code of the join link they share."""
         subprocess.run(
             [str(venv("otree") / "bin" / "otree"), "create_session", "ratings", str(participants)],
             env=self.env, cwd=self.folder, check=True, capture_output=True,

@@ -17,7 +17,7 @@ page sends for it, one after another, as a browser would.
   trial `recordTrialData` then `saveData`, i.e. a PUT of the whole task data (every trial so
   far) to /sync/<uniqueid>, which is how a psiTurk page stores a trial as it is answered; the
   completion (/complete) after the last.
-- oTree 6: the session-wide link /join/<code> (its redirects to the participant's first page);
+- oTree 6: the join link all participants share, /join/<code> (its redirects to the first page);
   per trial the page's form submitted (POST, one IntegerField) and the next page it redirects
   to (GET, rendered). Every oTree page opens a websocket (`/auto_advance`, its
   page-websocket-redirect.js) while it is shown: opened once the page is in, closed as its form
@@ -221,7 +221,7 @@ async def otree(
         started = time.perf_counter()
         page = _check(await client.get(f"/join/{join_code()}", follow_redirects=True), "join")
         if "/ratings/Rate/1" not in page.url.path:
-            raise Refused(f"/join led to {page.url} (no participant left in the session?)")
+            raise Refused(f"/join led to {page.url} (no participant left to join?)")
         shown = await _page_socket(page) if socket else None
         tally.starts_ms.append(_since(started))
         tally.participants += 1
