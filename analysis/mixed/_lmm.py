@@ -130,30 +130,55 @@ class LinearMixedModel:
         return float(np.sqrt(s.rss / (self.n - self.p if self.reml else self.n)))
 
     # --- fitting ----------------------------------------------------------------------------
-    def fit(self) -> tuple[np.ndarray, bool]:
-        """theta minimising the profiled deviance (lme4 starts at the identity too).
+    def fold(self, theta: np.ndarray) -> np.ndarray:
+        """theta with each Cholesky column of negative diagonal negated: the same T T'.
 
-        A quasi-Newton search within the bounds, then Newton steps on the coordinates off
-        the boundary: the surface is flat near the optimum, and Satterthwaite's df, a ratio
-        of derivatives there, needs the optimum itself.
+        The deviance depends on theta only through Lambda Lambda' (V = s2 (I + Z Lambda
+        Lambda' Z')), which a column's sign leaves alone; lme4's bound (diagonal >= 0) picks
+        one of the equivalent factors, and this maps any theta to it.
         """
-        start = np.array([1.0 if b == 0.0 else 0.0 for b in self.lower])
+        out, at = theta.copy(), 0
+        for term in self.terms:
+            t = np.zeros((term.k, term.k))
+            t[lower_indices(term.k)] = theta[at : at + term.n_theta]
+            t[:, np.diag(t) < 0] *= -1
+            out[at : at + term.n_theta] = t[lower_indices(term.k)]
+            at += term.n_theta
+        return out
+
+    def _bounded(self, start: np.ndarray) -> optimize.OptimizeResult:
         bounds = [(b if np.isfinite(b) else None, None) for b in self.lower]
-        best = optimize.minimize(
+        return optimize.minimize(
             self.profiled_deviance,
             start,
             method="L-BFGS-B",
             bounds=bounds,
             options={"ftol": 1e-15, "gtol": 1e-9, "maxiter": 2000},
         )
+
+    def fit(self) -> tuple[np.ndarray, bool]:
+        """theta minimising the profiled deviance (lme4 starts at the identity too).
+
+        A quasi-Newton search within the bounds, a derivative-free search across them, then
+        Newton steps on the coordinates off the boundary: the surface is flat near the
+        optimum, and Satterthwaite's df, a ratio of derivatives there, needs the optimum
+        itself.
+        """
+        start = np.array([1.0 if b == 0.0 else 0.0 for b in self.lower])
+        best = self._bounded(start)
         theta, dev = best.x, best.fun
-        # a quasi-Newton search can stop on a bound the optimum is off (a slope's variance);
-        # a derivative-free search from there, inside the bounds, leaves it
+        # The quasi-Newton search can stop on the bound though the optimum is inside: its
+        # first step from the start goes to the generalised Cauchy point, on the bound when
+        # the gradient is steep, and there the deviance, a function of the variance theta^2,
+        # is flat to first order, so the (finite-difference) gradient is zero and the
+        # search reports convergence. A simplex search leaves such a point, but one held to
+        # the bounds cannot: its reflections past the bound are clipped onto it and the
+        # simplex collapses. Unbounded, it reflects across (a column of T and its negative
+        # give the same deviance) and its result is folded back.
         simplex = optimize.minimize(
             self.profiled_deviance,
             theta,
             method="Nelder-Mead",
-            bounds=bounds,
             options={
                 "xatol": 1e-9,
                 "fatol": 1e-12,
@@ -161,8 +186,15 @@ class LinearMixedModel:
                 "initial_simplex": _simplex(theta),
             },
         )
+        converged = bool(best.success)
         if simplex.fun < dev:
-            theta, dev = simplex.x, simplex.fun
+            theta, dev = self.fold(simplex.x), simplex.fun
+            # polished within the bounds from there, kept if it holds the gain (at an
+            # optimum already, its line search ends "abnormally": the simplex's verdict holds)
+            again = self._bounded(np.maximum(theta, self.lower))
+            converged = bool(simplex.success or again.success)
+            if again.fun <= dev:
+                theta, dev = again.x, again.fun
         free = ~(np.isfinite(self.lower) & (theta <= self.lower + 1e-8))
         for _ in range(8):
             if not free.any():
@@ -181,7 +213,7 @@ class LinearMixedModel:
             theta, dev = np.maximum(trial, self.lower), trial_dev
             if np.max(np.abs(step)) < 1e-10:
                 break
-        return theta, bool(best.success)
+        return theta, converged
 
 
 def _simplex(x: np.ndarray) -> np.ndarray:

@@ -3,6 +3,9 @@
 #
 # Run from the repository root after tests/r/make_fixtures.R (it reads the CSVs that writes):
 #     Rscript tests/r/make_mixed_fixtures.R
+# or, for the near-zero participant variance of tests/analysis/mixed/test_lmm_boundary.py
+# alone (writes only mixed_boundary.json, from the committed flat30.csv):
+#     Rscript tests/r/make_mixed_fixtures.R boundary
 # (Debian packages: r-cran-lmertest r-cran-emmeans r-cran-jsonlite)
 suppressPackageStartupMessages({
   library(lmerTest)
@@ -59,6 +62,46 @@ fit_case <- function(name, data, formula, posthoc = list(), reml = TRUE) {
        sigma = sigma(fit), logLik = as.numeric(logLik(fit)),
        posthoc = if (length(posthoc)) do.call(rbind, lapply(posthoc, function(p)
          pairs_rows(fit, as.formula(p[[2]]), p[[3]], p[[1]]))) else NULL)
+}
+
+# Ratings where participants barely differ (uniform on the scale, 30 participants of the
+# smile-model-characters design, 2 x 12 within, 3 characters between): the REML optimum is
+# close to, but not on, the participant variance's bound 0
+boundary_case <- function() {
+  fl <- read.csv(file.path(out_dir, "flat30.csv"),
+                 colClasses = c("character", "character", "character", "character", "numeric"))
+  fl$participant <- factor(fl$participant)
+  fl$character <- factor(fl$character)
+  fl$smile_type <- factor(fl$smile_type)
+  fl$sample <- factor(fl$sample, levels = as.character(1:12))  # numeric order, as perceptlab's
+  case <- fit_case("flat", fl,
+                   "response ~ smile_type * sample * character + (1 | participant)")
+  fit <- lmer(as.formula(case$formula), data = fl, REML = TRUE, control = tight)
+  dev <- as.function(fit)  # the profiled REML criterion of theta, as lme4 minimises it
+  # anova(type = 3)'s hypothesis rows carry stray entries up to ~3e-6 on other terms'
+  # coefficients (here), enough to move smile_type's small F (0.0061) by 2.5e-4 relative;
+  # contest() on the term's own coefficients (rows of the identity) is the same test
+  # without them
+  b <- fixef(fit)
+  term_of <- attr(model.matrix(fit), "assign")
+  labels <- attr(terms(fit), "term.labels")
+  case$contest <- do.call(rbind, lapply(seq_along(labels), function(i) {
+    l <- diag(length(b))[term_of == i, , drop = FALSE]
+    ct <- contest(fit, l, joint = TRUE)
+    data.frame(effect = labels[i], df1 = ct$NumDF, df2 = ct$DenDF, F = ct[["F value"]],
+               p = ct[["Pr(>F)"]], stringsAsFactors = FALSE)
+  }))
+  case$theta <- getME(fit, "theta")
+  case$REMLcrit <- REMLcrit(fit)
+  case$REMLcrit_at_theta0 <- dev(0)
+  case$source <- paste("R", getRversion(), "lme4", packageVersion("lme4"), "lmerTest",
+                       packageVersion("lmerTest"))
+  case
+}
+if (identical(commandArgs(trailingOnly = TRUE), "boundary")) {
+  write_json(boundary_case(), file.path(out_dir, "mixed_boundary.json"), digits = NA,
+             na = "null", auto_unbox = TRUE, pretty = TRUE)
+  quit(save = "no")
 }
 
 # Ch4 Exp1 shape with 5 % of the trials missing at random (unequal trials, some missing cells)
