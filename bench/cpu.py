@@ -1,21 +1,25 @@
 """Benchmark: the server's CPU per stored trial, and what a start costs against a trial.
 
     .venv/bin/python bench/cpu.py [--database postgresql|sqlite] [--in-flight 10 50]
-                                  [--rounds 6] [--round-s 15] [--baseline CHECKOUT]
-                                  [--profile FILE]
+                                  [--rounds 6] [--round-s 15] [--no-events]
+                                  [--baseline CHECKOUT] [--profile FILE]
 
 One perceptlab server (`perceptlab serve`, one uvicorn process) on loopback and one asyncio
 httpx client, as in the peers benchmark: N participants in flight at once, each starting
 (`POST /api/e/load-48/participants`), answering its 48 trials one after another with no think
 time and completing (`POST .../complete`); a participant that completes is replaced by a new
-one. The run is cut into rounds of `--round-s` seconds (one warm-up round first, not counted);
-per round it counts the trials acknowledged and the server process's CPU (user + system, from
-/proc), and prints, per number in flight, the medians over the rounds of:
+one. Each does what the page sends (as `bench/peers/protocols.py` does): the page, the start and
+the first heartbeat (timed together as the start), then per trial the `played` event and the
+answer (timed together as the trial), and the completion; `--no-events` sends only the start,
+the answers and the completion. The run is cut into rounds of `--round-s` seconds (one
+warm-up round first, not counted); per round it counts the trials acknowledged and the server
+process's CPU (user + system, from /proc), and prints, per number in flight, the medians over
+the rounds of:
 
 - `server_cpu_ms_per_trial`: the server's CPU per stored trial, its share of the starts and
   completions included (issue 26's goal: at most 1.75 ms on PostgreSQL);
-- `trials_per_s`, the p50 and p99 of a trial's save, the p50 of a start (its reply carries the
-  48 trials) and `start_over_trial_p50` (goal: at most 3);
+- `trials_per_s`, the p50 and p99 of a trial, the p50 of a start (its reply carries the 48
+  trials) and `start_over_trial_p50` (goal: at most 3);
 - PostgreSQL's CPU per trial (the backends of the server's database).
 
 `--baseline CHECKOUT` also serves another checkout of the repository (`git worktree add
@@ -99,16 +103,37 @@ async def timed(tally: list[float], request) -> httpx.Response:
     return reply
 
 
-async def take_part(client: httpx.AsyncClient, target: Target, slot: Slot, stop, tally: Tally):
+async def start(client: httpx.AsyncClient, url: str, tally: Tally, events: bool) -> str:
+    """A new participant's token; with `events`, as the page starts: the page, the start and
+    the first heartbeat (timed together)."""
+    began = time.perf_counter()
+    if events:
+        (await client.get(f"{url}/e/{SLUG}")).raise_for_status()
+    sent = {"client_id": uuid.uuid4().hex, "resume_secret": uuid.uuid4().hex * 2}
+    reply = await client.post(f"{url}/api/e/{SLUG}/participants", json=sent)
+    reply.raise_for_status()
+    token = reply.json()["token"]
+    if events:
+        (await client.post(f"{url}/api/participants/{token}/heartbeat")).raise_for_status()
+    tally.starts.append((time.perf_counter() - began) * 1000)
+    return token
+
+
+async def take_part(
+    client: httpx.AsyncClient, target: Target, slot: Slot, stop, tally: Tally, events: bool
+):
     """Go on with this slot's participant (then new ones) until `stop` is set; the request
     under way is finished first."""
     url = target.server.url
     while not stop.is_set():
         if slot.token is None:
-            sent = {"client_id": uuid.uuid4().hex, "resume_secret": uuid.uuid4().hex * 2}
-            request = client.post(f"{url}/api/e/{SLUG}/participants", json=sent)
-            slot.token, slot.index = (await timed(tally.starts, request)).json()["token"], 0
+            slot.token, slot.index = await start(client, url, tally, events), 0
         elif slot.index < TRIALS:
+            began, token = time.perf_counter(), slot.token
+            if events:  # the page's `played` event as the clip ends, then the answer
+                event = {"kind": "played", "detail": {"plays": 1}, "trial_index": slot.index}
+                reply = await client.post(f"{url}/api/participants/{token}/events", json=event)
+                reply.raise_for_status()
             body = {
                 "trial_index": slot.index,
                 "value": 50.0,
@@ -116,8 +141,9 @@ async def take_part(client: httpx.AsyncClient, target: Target, slot: Slot, stop,
                 "plays": 1,
                 "idempotency_key": uuid.uuid4().hex,
             }
-            request = client.post(f"{url}/api/participants/{slot.token}/responses", json=body)
-            await timed(tally.trials, request)
+            reply = await client.post(f"{url}/api/participants/{token}/responses", json=body)
+            reply.raise_for_status()
+            tally.trials.append((time.perf_counter() - began) * 1000)
             slot.index += 1
             target.acknowledged += 1
         else:
@@ -126,12 +152,15 @@ async def take_part(client: httpx.AsyncClient, target: Target, slot: Slot, stop,
             slot.token = None
 
 
-async def one_round(client: httpx.AsyncClient, target: Target, seconds: float) -> tuple:
+async def one_round(
+    client: httpx.AsyncClient, target: Target, seconds: float, events: bool
+) -> tuple:
     """(trials, seconds, server CPU s, database CPU s, Tally) of `seconds` of load."""
     tally, stop = Tally(), asyncio.Event()
     began, server, db = time.perf_counter(), target.cpu(), target.database_cpu()
     tasks = [
-        asyncio.create_task(take_part(client, target, slot, stop, tally)) for slot in target.slots
+        asyncio.create_task(take_part(client, target, slot, stop, tally, events))
+        for slot in target.slots
     ]
     await asyncio.sleep(seconds)
     stop.set()
@@ -150,7 +179,7 @@ async def measure(targets: list[Target], in_flight: int, args: argparse.Namespac
             if round_ % 2:
                 order.reverse()
             for target, client in order:
-                result = await one_round(client, target, args.round_s)
+                result = await one_round(client, target, args.round_s, not args.no_events)
                 if round_:
                     target.rounds.append(result)
 
@@ -205,6 +234,9 @@ def main() -> int:
     parser.add_argument("--in-flight", type=int, nargs="+", default=[10, 50])
     parser.add_argument("--rounds", type=int, default=6)
     parser.add_argument("--round-s", type=float, default=15)
+    parser.add_argument(
+        "--no-events", action="store_true", help="only the answers: no page, heartbeat or event"
+    )
     parser.add_argument("--baseline", type=Path, help="another checkout to serve beside this one")
     parser.add_argument("--profile", type=Path, help="write the server's cProfile stats here")
     args = parser.parse_args()
