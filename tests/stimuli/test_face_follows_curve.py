@@ -40,7 +40,8 @@ def _eyeball_pixels(view, blink: float, dy: float = 0.0, dx: float = 0.0) -> flo
     """Frame pixels showing an eyeball in the pose of one blink state (material buffer)."""
     v = view.rig.pose(blink=blink, lower_dy=dy, lower_dx=dx)
     _, _, ids = view.render(v, EyeState(blink, dy, dx))
-    return float((np.asarray(ids) == EYE).sum()) / SUPERSAMPLE**2
+    factor = getattr(view, "supersample", SUPERSAMPLE)  # a smile view of 400+ rows has none
+    return float((np.asarray(ids) == EYE).sum()) / factor**2
 
 
 def _check_follows(w: np.ndarray, area: np.ndarray, what: str) -> None:
@@ -132,7 +133,8 @@ def test_rendered_mouth_corners_follow_the_smile_curve() -> None:
     x, y, _ = view.camera.project(view.rig.anchor_positions(view.mesh.vertices))
     grey = clip.frames.astype(float).mean(axis=3)
     for corner in (0, 1):  # mouth_r, mouth_l (the markers' order)
-        cx, cy = x[corner] / SUPERSAMPLE, y[corner] / SUPERSAMPLE
+        factor = getattr(view, "supersample", SUPERSAMPLE)
+        cx, cy = x[corner] / factor, y[corner] / factor
         moved = np.array([_track(grey[0], g, cx, cy) for g in grey])
         size = np.hypot(*moved.T)
         assert size[smile < 1e-6].max() < 0.3, f"corner {corner} moves at rest"
