@@ -13,6 +13,7 @@ from perceptlab.server.design.schema import Design, LikertScale, SliderScale
 from perceptlab.server.panels.protocols import completion
 from perceptlab.server.participation.adaptive import ClipService, next_trial
 from perceptlab.server.participation.completion import check_completion
+from perceptlab.server.participation.events import remember_participant
 from perceptlab.server.participation.participants import answered_indices, trial_count
 from perceptlab.server.refusal import Refusal
 from perceptlab.server.schemas import (
@@ -395,6 +396,7 @@ def plays_seen(
 
 
 def add_event(session: Session, participant: Participant, sent: EventCreate) -> None:
+    remember_participant(participant.token, participant.id)
     session.add(
         Event(
             participant_id=participant.id,

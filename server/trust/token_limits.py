@@ -102,6 +102,11 @@ class TokenLimits:
             left = self._leases.get((participant_id, kind), (0, now))[0]
             self._leases[(participant_id, kind)] = (left + taken - 1, now)
 
+    def spend(self, participant_id: int, kind: CallKind) -> bool:
+        """Count one call from this process's lease, if it has one left (no database work);
+        False: the call must be charged (`charge`)."""
+        return self._spend(participant_id, kind)
+
     def _spend(self, participant_id: int, kind: str) -> bool:
         with self._lock:
             left, at = self._leases.get((participant_id, kind), (0, 0.0))

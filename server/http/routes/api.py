@@ -174,6 +174,7 @@ async def respond(
 
 @router.post("/participants/{token}/events", status_code=204)
 async def event(body: EventCreate, token: Token, as_participant: EventsDep) -> None:
+    # The events of a token this process knows are mostly stored by `save_route.EventRoute`.
     await as_participant(token, _without_design(add_event), body)
 
 

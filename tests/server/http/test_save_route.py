@@ -12,7 +12,8 @@ import uuid
 import pytest
 from helpers.taking_part import count, start
 from perceptlab.server.http.save_route import SaveRoute
-from perceptlab.server.store.models import Response
+from perceptlab.server.store.models import Event, Response
+from sqlalchemy import select
 
 PLAIN = {"content-type": "application/json"}  # taken by the save route
 HANDED_ON = {"content-type": "application/json; charset=utf-8"}  # answered by FastAPI's route
@@ -88,3 +89,30 @@ def test_a_refusal_is_the_same_either_way(client, settings, sent):
 def test_an_unknown_or_malformed_token_is_refused_the_same_either_way(client):
     for token in ("x" * 30, "short", "y" * 65):
         same_reply(post(client, token, body(0), PLAIN), post(client, token, body(0), HANDED_ON))
+
+
+def test_an_event_is_answered_alike_either_way_and_stored_once(client):
+    token = start(client)["token"]
+    api = f"/api/participants/{token}/events"
+    sent = json.dumps({"kind": "played", "detail": {"plays": 1}, "trial_index": 0}).encode()
+    first = client.post(api, content=sent, headers=PLAIN)  # the token is not known yet
+    replies = [client.post(api, content=sent, headers=PLAIN) for _ in range(8)]
+    handed_on = client.post(api, content=sent, headers=HANDED_ON)
+    for reply in [first, *replies]:
+        assert reply.status_code == handed_on.status_code == 204
+        assert reply.content == handed_on.content == b""
+        assert reply.headers.get("content-type") == handed_on.headers.get("content-type")
+        assert reply.headers.get("content-length") == handed_on.headers.get("content-length")
+    with client.app.state.db.sessions() as session:
+        stored = session.scalars(select(Event.kind).where(Event.trial_index == 0)).all()
+    assert stored == ["played"] * 10
+
+
+@pytest.mark.parametrize("sent", [{"kind": "Bad Kind!"}, {"kind": "played", "trial_index": -1}])
+def test_a_refused_event_is_refused_the_same_either_way(client, sent):
+    token = start(client)["token"]
+    api = f"/api/participants/{token}/events"
+    assert client.post(api, json={"kind": "played"}).status_code == 204  # now known
+    ours = client.post(api, content=json.dumps(sent).encode(), headers=PLAIN)
+    same_reply(ours, client.post(api, content=json.dumps(sent).encode(), headers=HANDED_ON))
+    assert ours.status_code == 422
