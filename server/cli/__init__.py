@@ -36,7 +36,7 @@ COMMANDS: dict[str, Command] = {
     "validate": Command("designs", "check design files"),
     "schedule": Command("designs", "print the trials a design gives participants"),
     "schema": Command("designs", "print the JSON Schema of the design YAML"),
-    "stimuli": Command("stimuli", "build clips"),
+    "stimuli": Command("stimuli", "build clips; a contact sheet of a design's faces"),
     "codes": Command(
         "data", "the completed sessions' panel ids and codes, for the panel's approval"
     ),

@@ -25,10 +25,44 @@ def settings() -> Settings:
 
 
 def database_session() -> Session:
-    """A session on the settings' database: ``with database_session() as session: ...``."""
-    from perceptlab.server.store.db import make_engine, make_sessionmaker
+    """A session on the settings' database: ``with database_session() as session: ...``.
 
-    return make_sessionmaker(make_engine(settings().database_url))()
+    Raises
+    ------
+    RuntimeError
+        When the database is not there to be read: an SQLite file that does not exist (it is
+        not created: a command run from the wrong folder would otherwise leave an empty
+        database behind and fail on its missing tables), a server that does not answer, or a
+        database without perceptlab's tables. The message says which and what to do.
+    """
+    from perceptlab.server.store.db import make_engine, make_sessionmaker
+    from sqlalchemy import inspect
+    from sqlalchemy.engine import make_url
+    from sqlalchemy.exc import OperationalError
+
+    url = settings().database_url
+    shown = shown_url(url)
+    parsed = make_url(url)
+    if parsed.get_backend_name() == "sqlite" and parsed.database not in (None, "", ":memory:"):
+        path = Path(parsed.database)
+        if not path.is_file():
+            raise RuntimeError(
+                f"no database at {shown} ({path.resolve()} does not exist): run the command "
+                "where the study's database is, set DATABASE_URL to it, or create one with "
+                "`perceptlab db upgrade`"
+            )
+    engine = make_engine(url)
+    try:
+        with engine.connect() as connection:
+            ready = inspect(connection).has_table("experiments")
+    except OperationalError as error:
+        raise RuntimeError(f"cannot open the database {shown}: {error.orig}") from None
+    if not ready:
+        raise RuntimeError(
+            f"the database {shown} has no perceptlab tables: run `perceptlab db upgrade` "
+            "(or set DATABASE_URL to the study's database)"
+        )
+    return make_sessionmaker(engine)()
 
 
 def shown_url(url: str) -> str:
