@@ -178,6 +178,38 @@ def mouth_interior(
     return np.concatenate(verts), np.concatenate(tris), np.concatenate(mats)
 
 
+TOOTH_WIDTHS_MM = (8.6, 6.6, 7.6, 7.0, 6.5)
+"""Upper central incisor to second premolar, mesio-distal crown widths (mean adult values)."""
+
+
+def upper_teeth(
+    half_width: float, edge_y: float, front_z: float, curve: float, height: float = 10.0
+) -> tuple[np.ndarray, np.ndarray]:
+    """The upper teeth's labial faces as one band seen from the front: vertices, triangles.
+
+    The band spans ``|x| <= half_width``; its incisal edge is at ``edge_y`` on the midline,
+    rising towards the back teeth, and its front at depth ``front_z − curve · x²`` (the arch).
+    Each crown bulges a little between its neighbours (0.35 mm), so the light parts the teeth,
+    and leans back towards the gum as upper incisors do; the edge rounds at each crown's
+    corners.
+    """
+    widths = np.asarray(TOOTH_WIDTHS_MM)
+    bounds = np.concatenate([[0.0], np.cumsum(widths)])
+    xs = np.linspace(-half_width, half_width, 73)
+    ax = np.abs(xs)
+    k = np.clip(np.searchsorted(bounds, ax, side="right") - 1, 0, len(widths) - 1)
+    s = np.clip((ax - bounds[k]) / widths[k], 0.0, 1.0)  # 0 … 1 across each crown
+    crown = np.sin(np.pi * s)
+    edge = edge_y + 2.0 * (ax / half_width) ** 2 + 0.6 * (1.0 - crown) ** 3
+    top = edge_y + height
+    rows = np.linspace(0.0, 1.0, 9)  # from the gum (top) down to the edge
+    Y = top + rows[:, None] * (edge - top)[None, :]
+    Z = front_z - curve * xs**2 - 0.35 * (1.0 - crown) - 0.12 * (Y - edge)
+    X = np.broadcast_to(xs, Y.shape)
+    verts = np.stack([X, Y, Z], -1).reshape(-1, 3)
+    return verts, grid_triangles(*Y.shape)
+
+
 def ellipsoid(
     centre, radii, rows: int = 16, cols: int = 24, rotate_y_deg: float = 0.0
 ) -> tuple[np.ndarray, np.ndarray]:

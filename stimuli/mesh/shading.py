@@ -56,6 +56,7 @@ LIGHTS = (
 )
 SKY, GROUND = np.array([0.26, 0.27, 0.3]), np.array([0.14, 0.12, 0.11])
 COLLAR_Y = -146.0  # the hm08 heads' neckline at the front's middle (mm from the eye line)
+TEETH_OCCLUSION, TEETH_WRAP = 0.9, 0.0
 SCATTER = np.array([1.0, 0.62, 0.5])  # colour of the wrapped (sub-surface) part of skin light
 
 
@@ -133,6 +134,9 @@ def skin_paint(mesh: Mesh, look: Look) -> Paint:
     blush = (g(-40, sh.mouth_y + 32, 15) + g(40, sh.mouth_y + 32, 15)) * (0.5 if look.toon else 0.3)
     col = _mix(col, look.blush, blush + 0.22 * g(0, sh.nose_tip_y, 8) * (not look.toon))
     mw = sh.mouth_half_width
+    hm08 = sh.mouth_line is not None
+    if hm08:  # the paint ends at the corners' anchors (the skin the smile's corners move)
+        mw = float(np.abs(mesh.rest[mesh.anchors[:2], 0]).mean())
     bell = np.clip(1 - (x / mw) ** 2, 0, 1)
     # The lips' seam: a line through the hm08 head's seam, the mouth's height on the others.
     seam = sh.mouth_y if sh.mouth_line is None else np.interp(x, *map(np.asarray, sh.mouth_line))
@@ -160,7 +164,12 @@ def skin_paint(mesh: Mesh, look: Look) -> Paint:
     occ = _cavity(mesh)
     if look.toon:  # a cartoon's creases are not shaded
         occ = np.maximum(occ, 0.97)
-    occ[np.unique(mesh.triangles[mesh.material == TEETH])] *= 0.72
+    teeth = np.unique(mesh.triangles[mesh.material == TEETH])
+    # Teeth are small and curved (the cavity term would grey them); they darken towards the
+    # back of the mouth (the dark corridor beside the smile), the lower ones in the lips' shade.
+    back = np.clip(np.abs(x[teeth]) / sh.mouth_half_width, 0.0, 1.0) ** 2
+    lower = np.isin(teeth, mesh.groups.get("jaw", ()))
+    occ[teeth] = TEETH_OCCLUSION * (1.0 - 0.6 * back) * np.where(lower, 0.6, 1.0)
     if mesh.interior is not None:  # the hm08 mouth bag: dark, darker deeper, not shiny
         inner = mesh.interior
         col = _mix(col, look.mouth, np.clip(3.0 * inner, 0.0, 1.0))
@@ -169,6 +178,9 @@ def skin_paint(mesh: Mesh, look: Look) -> Paint:
         spec *= 1.0 - inner
     wrap = np.zeros(n)
     wrap[np.unique(mesh.triangles[mesh.material == SKIN])] = 0.3
+    # Enamel is translucent and hm08's teeth share vertices front and back (normals that
+    # turn away at the edges): light wrapped far round keeps them from going grey.
+    wrap[teeth] = TEETH_WRAP
     return Paint(col, spec, shin, occ, mesh.rest, wrap, hair_d, _c(look.hair))
 
 

@@ -33,6 +33,7 @@ from perceptlab.stimuli.mesh.hm08 import (
     UPPER_TEETH,
     load,
 )
+from perceptlab.stimuli.mesh.hm08.mouth import lip_sides, teeth_band
 from perceptlab.stimuli.mesh.raster import Camera, rasterize, vertex_normals
 
 CLOSE_MARGIN_DEG = 1.5
@@ -251,7 +252,10 @@ def build(sh):
         (LOWER_TEETH, (0.0, 0.0, TEETH_FORWARD_MM)),
     ):
         v0[np.unique(head.triangles[head.kind == tooth])] += shift
-    keep = (head.kind != EYE_R) & (head.kind != EYE_L)
+    # hm08's upper teeth are a coarse placeholder (front and back faces sharing vertices, so
+    # their normals turn away and they light grey): the project's own band replaces them.
+    band = teeth_band(v0[np.unique(head.triangles[head.kind == UPPER_TEETH])])
+    keep = (head.kind != EYE_R) & (head.kind != EYE_L) & (head.kind != UPPER_TEETH)
     tris, kind = head.triangles[keep], head.kind[keep]
     n0 = len(v0)
     skin = np.unique(tris[kind == SKIN])
@@ -298,7 +302,12 @@ def build(sh):
     line_y = a_ + b_ * line_x**2
     mw = 0.5 * (v0[corner_l, 0] - v0[corner_r, 0])
     # The mouth bag darkens with depth behind the lips (its back is in shadow).
-    interior = np.where(inside, smoothstep(behind, 0.3, 2.0), 0.0)
+    # Even its edge, hidden at rest, is in the lips' shade once they part (lit lip paint
+    # there read as a pink lining in a smile).
+    interior = np.where(inside, 0.4 + 0.6 * smoothstep(behind, 0.3, 2.0), 0.0)
+    # Far behind the lips only the throat's inside is seen, through parted lips (the cartoons'
+    # smoothed mouth bag no longer closes it off): dark as the back of a mouth.
+    interior[(behind > 0.3) & on_skin & (np.abs(v0[:, 0]) < 40.0) & (v0[:, 2] <= -45.0)] = 1.0
     # Move the corner anchors to the skin surface: the front vertex nearest each corner.
     for_anchor = on_skin & ~inside & (v0[:, 2] > -40.0)
 
@@ -311,6 +320,10 @@ def build(sh):
     # The side of the mouth line: +1 above, −1 below (the lower lip's), on every skin vertex.
     mid_line = np.interp(v0[:, 0], line_x, line_y)
     side = np.where(v0[:, 1] >= mid_line, 1.0, -1.0) * on_skin
+    # The line is a fit: the upper lip's tubercle dips below it at the midline. Between the
+    # corners the lips' fronts are two separate pieces of mesh; each vertex takes its piece's
+    # side, else the tubercle would follow the lower lip and stretch across the parted lips.
+    side = lip_sides(v0, skin_t, on_skin & ~inside, side, mouth_y, mw)
     # Inside the mouth the lips' linings face each other: the upper one down, the lower up.
     n_rest = vertex_normals(v0, tris[kind == SKIN])
     lining = inside & (np.abs(n_rest[:, 1]) > 0.3)
@@ -384,6 +397,13 @@ def build(sh):
         all_uv.append(np.tile([float(k), 0.0], (len(ev), 1)))
         groups[f"eyeball{k}"] = np.arange(count, count + len(ev))
         count += len(ev)
+    all_v.append(band[0])
+    all_t.append(band[1] + count)
+    all_m.append(np.full(len(band[1]), P.TEETH, np.int8))
+    all_rest.append(band[0])
+    all_uv.append(np.tile([0.0, -500.0], (len(band[0]), 1)))
+    groups["upper_teeth"] = np.arange(count, count + len(band[0]))
+    count += len(band[0])
     if sh.hair == "long":
         hv, ht = _curtain(v0[skin], sh.hair_thickness)
         all_v.append(hv)
@@ -407,7 +427,7 @@ def build(sh):
     lower_neck = full(
         np.clip(w["head_total"] + w["neck03"] + w["neck02"] + 0.5 * w["neck01"], 0, 1)
     )
-    for key in ("eyeball0", "eyeball1", "hair"):  # rigid with the head
+    for key in ("eyeball0", "eyeball1", "upper_teeth", "hair"):  # rigid with the head
         if key in groups:
             upper_neck[groups[key]] = 1.0
             lower_neck[groups[key]] = 1.0
