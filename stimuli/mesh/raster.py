@@ -130,9 +130,22 @@ class Raster:
                 (np.ascontiguousarray(t[:, k]), np.ascontiguousarray(w[:, k])) for k in range(3)
             )
         (i0, w0), (i1, w1), (i2, w2) = cache[key]
-        if values.ndim == 1:
-            return values[i0] * w0 + values[i1] * w1 + values[i2] * w2
-        return values[i0] * w0[:, None] + values[i1] * w1[:, None] + values[i2] * w2[:, None]
+        if values.ndim == 2:
+            w0, w1, w2 = w0[:, None], w1[:, None], w2[:, None]
+        # (v0 w0 + v1 w1) + v2 w2, the same roundings as the plain expression, in two buffers.
+        out = np.take(values, i0, axis=0)
+        out *= w0
+        part = np.take(values, i1, axis=0)
+        part *= w1
+        out += part
+        np.take(values, i2, axis=0, out=part)
+        part *= w2
+        out += part
+        return out
+
+
+SPAN_SLACK_PX = 0.01
+"""How far past a row's computed edge crossings its pixels are still tested."""
 
 
 def _setup(x: np.ndarray, y: np.ndarray, q: np.ndarray, tris: np.ndarray, w: int, h: int):
@@ -194,12 +207,46 @@ def _block(sel, k: int, coef, x0, y0, bw, bh):
 
 
 def _spans(sel, coef, x0, y0, bw, bh):
-    """Fragments of larger triangles: every pixel of each box, flattened."""
-    counts = bw[sel] * bh[sel]
-    t = np.repeat(sel, counts)
-    local = np.arange(int(counts.sum())) - np.repeat(np.cumsum(counts) - counts, counts)
-    row, col = np.divmod(local, bw[t])
-    px, py = x0[t] + col, y0[t] + row
+    """Fragments of larger triangles: per box row, the pixels between the row's crossings of
+    the three edges, tested exactly as every pixel of the box would be: the same fragments in
+    the same order (triangle, row, column) as a scan of the whole box, for fewer tests.
+
+    A crossing is widened by :data:`SPAN_SLACK_PX`; an edge whose slope is too small for its
+    crossing to be that accurate (nearly level, or far-off corners) bounds nothing.
+    """
+    rows = bh[sel]
+    tr = np.repeat(sel, rows)
+    ry = y0[tr] + (np.arange(int(rows.sum())) - np.repeat(np.cumsum(rows) - rows, rows))
+    c = coef[tr].T
+    fy = ry + 0.5
+    left, right = x0[tr], x0[tr] + bw[tr] - 1
+    lo, hi = left - 1.0, right + 1.0
+    d1, d2 = c[1] * fy + c[2], c[4] * fy + c[5]
+    fx = right + 0.5
+    m1 = np.abs(c[0]) * fx + np.abs(c[1]) * fy + np.abs(c[2])
+    m2 = np.abs(c[3]) * fx + np.abs(c[4]) * fy + np.abs(c[5])
+    # Each barycentric a·fx + d >= 0 bounds fx on one side: rounding moves the crossing by
+    # about 1e-15 · m / |a| pixels, so only slopes above 1e-9 · m are trusted.
+    for a, d, m in (
+        (c[0], d1 + 1e-9, m1),
+        (c[3], d2 + 1e-9, m2),
+        (-(c[0] + c[3]), 1.0 + 1e-9 - d1 - d2, m1 + m2 + 1.0),
+    ):
+        steep = np.abs(a) > 1e-9 * (m + 1.0)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            cross = np.where(steep, -d / np.where(steep, a, 1.0), 0.0)
+        np.maximum(lo, np.where(steep & (a > 0), cross, -np.inf), out=lo)
+        np.minimum(hi, np.where(steep & (a < 0), cross, np.inf), out=hi)
+    lo = np.clip(lo, left - 1.0, right + 1.0)
+    hi = np.clip(hi, left - 1.0, right + 1.0)
+    first = np.maximum(np.ceil(lo - 0.5 - SPAN_SLACK_PX), left).astype(np.int64)
+    last = np.minimum(np.floor(hi - 0.5 + SPAN_SLACK_PX), right).astype(np.int64)
+    counts = np.maximum(last - first + 1, 0)
+    t = np.repeat(tr, counts)
+    px = np.repeat(first, counts) + (
+        np.arange(int(counts.sum())) - np.repeat(np.cumsum(counts) - counts, counts)
+    )
+    py = np.repeat(ry, counts)
     b1, b2, ok = _inside(coef[t].T, px + 0.5, py + 0.5)
     return t[ok], px[ok], py[ok], b1[ok], b2[ok]
 
@@ -268,14 +315,17 @@ def rasterize(
     return Raster(np.flatnonzero(mask), keep[t[best]], b / qsum[:, None], frag_q[best])
 
 
-def vertex_normals(vertices: np.ndarray, triangles: np.ndarray) -> np.ndarray:
-    """Unit normals per vertex: the area-weighted sum of the adjacent faces' normals."""
+def vertex_normals(vertices: np.ndarray, triangles: np.ndarray, unit: bool = True) -> np.ndarray:
+    """Unit normals per vertex: the area-weighted sum of the adjacent faces' normals
+    (``unit=False``: the sums, for vertices whose every face is in ``triangles``)."""
     v = vertices[triangles]
     face = np.cross(v[:, 1] - v[:, 0], v[:, 2] - v[:, 0])
     n = np.zeros_like(vertices)
     for k in range(3):
         for axis in range(3):
             n[:, axis] += np.bincount(triangles[:, k], face[:, axis], minlength=len(vertices))
+    if not unit:
+        return n
     length = np.linalg.norm(n, axis=1, keepdims=True)
     return n / np.maximum(length, 1e-12)
 

@@ -12,9 +12,11 @@ Notes
 Blink view: the camera faces the character and is placed so that the pupils are
 :data:`INTEROCULAR_FRACTION` of the frame width apart, as in the schematic view (thesis Ch2
 §2.3: 6 cm between the eyes at the thesis's clip size). Everything but the lids is static, so it
-is rasterized once per character and size; a blink frame rasterizes only the four lids over the
-cached depth buffer, re-shades the eyeballs (the upper lid's shadow moves with it) and redraws
-the rows the lids can reach (:attr:`MeshEyes.rows`, the strip interface of the schematic view).
+is rasterized once per character and size, and so are the lid triangles an upper-lid state
+leaves as they are (:meth:`MeshEyes._still_layer`); a blink frame rasterizes only the rest of
+the lids over that cached depth buffer, re-shades the eyeballs they leave uncovered (the upper
+lid's shadow moves with it) and redraws the rows the lids can reach (:attr:`MeshEyes.rows`,
+the strip interface of the schematic view).
 
 Smile view: camera 1 m from the head, turned :data:`YAW_DEG` to the character's left so motion
 in depth moves the image, framing the head and neck with room for the pitch of Ch4's head
@@ -225,42 +227,82 @@ class MeshEyes(_View):
         lit, glint = eye_terms(mesh, self.look, er, rest, normals, cam.eye)
         eye_local, which = eye_coordinates(mesh, er)
         self._eye = (er.pix, lit, glint, which, *eye_angles(mesh, eye_local, which))
+        self._still = self._still_layer()
         self._frame = downsample(full, s).astype(np.float32)
         self._drawn = lru_cache(maxsize=STATES_KEPT)(self._draw_state)
         self._frame[self.rows] = self.draw_strip(0.0)
         self.base_u8 = np.clip(self._frame + 0.5, 0, 255).astype(np.uint8)
 
-    def _box_hi(self, blink: float, dy: float, dx: float) -> np.ndarray:
-        """The supersampled box around the eyes for one lid state."""
-        mesh, cam = self.mesh, self.camera
-        a, b, e, f = self._box
-        lid_v, lid_tris, ring = self._lids
-        v = mesh.vertices.copy()
+    def _lid_pose(self, blink: float, dy: float, dx: float) -> tuple[np.ndarray, np.ndarray]:
+        """Vertices and normals of one lid state (new normals only around the lids)."""
+        lid_v, _, ring = self._lids
+        v = self.mesh.vertices.copy()
         self.rig.lids(v, blink, dy, dx)
         normals = self.rig.rest_normals.copy()
-        face = np.cross(v[ring[:, 1]] - v[ring[:, 0]], v[ring[:, 2]] - v[ring[:, 0]])
-        acc = np.zeros((len(v), 3))
-        for k in range(3):
-            for axis in range(3):
-                acc[:, axis] += np.bincount(ring[:, k], face[:, axis], minlength=len(v))
+        acc = vertex_normals(v, ring, unit=False)
         normals[lid_v] = acc[lid_v] / np.maximum(
             np.linalg.norm(acc[lid_v], axis=1, keepdims=True), 1e-12
         )
+        return v, normals
+
+    def _lid_pass(
+        self, tris: np.ndarray, state: EyeState, under: tuple[np.ndarray, ...]
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Rasterize and shade the triangles ``tris`` of one lid state over ``under`` (the box's
+        flat colours, inverse depth and outline regions); returns the three updated and the
+        covered box pixels."""
+        mesh, cam = self.mesh, self.camera
+        a, b, e, f = self._box
+        v, normals = self._lid_pose(state.blink, state.lower_dy, state.lower_dx)
         x, y, q = cam.project(v)
-        r = rasterize(x - e, y - a, q, mesh.triangles[lid_tris], f - e, b - a, depth=self._q)
-        r.tri = lid_tris[r.tri]
-        img = self._img.copy()
-        pix, lit, glint, which, phi, psi = self._eye
-        shadow = lid_shadow(mesh, which, phi, psi, EyeState(blink, dy, dx))
-        img[pix] = np.clip(lit * shadow[:, None] + glint, 0.0, 1.0) * 255.0
-        state = EyeState(blink, dy, dx)
+        img, qs, ids = (u.copy() for u in under)
+        r = rasterize(x - e, y - a, q, mesh.triangles[tris], f - e, b - a, depth=under[1])
+        r.tri = tris[r.tri]
         img[r.pix] = shade(mesh, self.look, self.paint, r, v, normals, cam.eye, state)
+        qs[r.pix] = r.q
+        ids[r.pix] = _ids(mesh.material[r.tri])
+        return img, qs, ids, r.pix
+
+    def _still_layer(self) -> tuple[np.ndarray, ...]:
+        """The lid triangles an upper-lid-only state leaves as they are, drawn once at rest.
+
+        With the lower lid at rest (``dy = dx = 0``) a state moves only the upper lids'
+        vertices, and changes the normals only of the vertices of the triangles around them:
+        every lid triangle with none of those vertices is drawn exactly as at rest, so it is
+        rasterized once here and each such state rasterizes only the others over it (and
+        re-shades only the eyeball pixels it does not cover).
+        """
+        mesh = self.mesh
+        lid_v, lid_tris, _ = self._lids
+        upper = np.zeros(len(mesh.vertices), bool)
+        upper[np.concatenate([mesh.groups[f"lid{k}u"] for k in (0, 1)])] = True
+        bent = np.zeros(len(mesh.vertices), bool)  # normals a moving upper lid changes
+        bent[mesh.triangles[upper[mesh.triangles].any(axis=1)]] = True
+        changed = bent[mesh.triangles[lid_tris]].any(axis=1)
+        moving, still = lid_tris[changed], lid_tris[~changed]
+        img, qs, ids, covered = self._lid_pass(still, EyeState(), (self._img, self._q, self._ids))
+        eye = self._eye
+        open_ = ~np.isin(eye[0], covered)
+        return moving, (img, qs, ids), tuple(part[open_] for part in eye)
+
+    def _box_hi(self, blink: float, dy: float, dx: float, *, layered: bool = True) -> np.ndarray:
+        """The supersampled box around the eyes for one lid state (``layered=False``: every lid
+        triangle drawn afresh, the reference the layered drawing equals)."""
+        a, b, e, f = self._box
+        state = EyeState(blink, dy, dx)
+        if layered and dy == 0.0 and dx == 0.0:  # lower lids at rest: drawn once (_still_layer)
+            tris, under, eye = self._still
+        else:
+            tris, under, eye = self._lids[1], (self._img, self._q, self._ids), self._eye
+        img, qs, ids, drawn = self._lid_pass(tris, state, under)
+        covered = np.zeros(len(img), bool)
+        covered[drawn] = True
+        pix, lit, glint, which, phi, psi = eye
+        free = ~covered[pix]  # eyeball pixels no lid triangle of this pass hides
+        shadow = lid_shadow(self.mesh, which[free], phi[free], psi[free], state)
+        img[pix[free]] = np.clip(lit[free] * shadow[:, None] + glint[free], 0.0, 1.0) * 255.0
         img = img.reshape(b - a, f - e, 3)
         if self.look.outline is not None:
-            ids = self._ids.copy()
-            ids[r.pix] = _ids(mesh.material[r.tri])
-            qs = self._q.copy()
-            qs[r.pix] = r.q
             img[_outline(ids.reshape(b - a, f - e), qs.reshape(b - a, f - e))] = self.look.outline
         return img
 
