@@ -310,9 +310,13 @@ def rasterize(
     best = owner[mask]
     if len(best) == 0:
         return empty
-    b = np.stack([1.0 - b1[best] - b2[best], b1[best], b2[best]], axis=1) * Q[t[best]]
-    qsum = b.sum(axis=1)
-    return Raster(np.flatnonzero(mask), keep[t[best]], b / qsum[:, None], frag_q[best])
+    tb, g1, g2 = t[best], b1[best], b2[best]
+    b = Q[tb]
+    b[:, 0] *= 1.0 - g1 - g2
+    b[:, 1] *= g1
+    b[:, 2] *= g2
+    b /= b.sum(axis=1)[:, None]
+    return Raster(np.flatnonzero(mask), keep[tb], b, frag_q[best])
 
 
 def vertex_normals(vertices: np.ndarray, triangles: np.ndarray, unit: bool = True) -> np.ndarray:
