@@ -135,8 +135,8 @@ def skin_paint(mesh: Mesh, look: Look) -> Paint:
     col = _mix(col, look.blush, blush + 0.22 * g(0, sh.nose_tip_y, 8) * (not look.toon))
     mw = sh.mouth_half_width
     hm08 = sh.mouth_line is not None
-    if hm08:  # the paint ends at the corners' anchors (the skin the smile's corners move)
-        mw = float(np.abs(mesh.rest[mesh.anchors[:2], 0]).mean())
+    if hm08:  # the paint ends just inside the corners' anchors (the skin the corners move)
+        mw = 0.96 * float(np.abs(mesh.rest[mesh.anchors[:2], 0]).mean())
     bell = np.clip(1 - (x / mw) ** 2, 0, 1)
     # The lips' seam: a line through the hm08 head's seam, the mouth's height on the others.
     seam = sh.mouth_y if sh.mouth_line is None else np.interp(x, *map(np.asarray, sh.mouth_line))

@@ -286,8 +286,10 @@ def _mouth_corner(
 @pytest.mark.slow
 @pytest.mark.xfail(
     strict=True,
-    reason="hm08 heads: the painted lips' outer end overshoots the corner anchor by up to 3.5 px "
-    "at 320 x 240 in SL-TL (the vermilion paint is stretched past the corner by the lip markers)",
+    reason="hm08 heads: the lips' paint now ends within 1 px of the corner anchors "
+    "(test_mouth.py), but this colour tracker finds the corner to whole pixels and takes the "
+    "corner crease's reddish shade for lip: in SN-TN at 320 x 240 its x follows the anchor "
+    "with r = 0.94 (0.95 asked)",
 )
 def test_smile_clip_mouth_corner_follows_the_markers_curve(tmp_path: Path) -> None:
     rec = next(s for s in smile_data() if s.smile == "KB_p1")  # mouth corner moves 14.5 mm
