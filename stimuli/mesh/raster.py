@@ -297,8 +297,9 @@ def rasterize(
         return empty
     t, px, py, b1, b2 = (np.concatenate(p) for p in zip(*parts, strict=True))
     pix = py * width + px
-    Qt = Q[t]
-    frag_q = Qt[:, 0] + b1 * (Qt[:, 1] - Qt[:, 0]) + b2 * (Qt[:, 2] - Qt[:, 0])
+    # q0 + b1 (q1 − q0) + b2 (q2 − q0), the differences taken once per triangle.
+    q0, dq1, dq2 = Q[:, 0], Q[:, 1] - Q[:, 0], Q[:, 2] - Q[:, 0]
+    frag_q = q0[t] + b1 * dq1[t] + b2 * dq2[t]
     zbuf = np.full(width * height, -np.inf) if depth is None else np.array(depth, dtype=float)
     np.maximum.at(zbuf, pix, frag_q)
     won = frag_q >= zbuf[pix]
