@@ -270,7 +270,8 @@ class MeshEyes(_View):
         vertices, and changes the normals only of the vertices of the triangles around them:
         every lid triangle with none of those vertices is drawn exactly as at rest, so it is
         rasterized once here and each such state rasterizes only the others over it (and
-        re-shades only the eyeball pixels it does not cover).
+        re-shades only the eyeball pixels it does not cover). Blinks whose lower lid moves
+        with the upper one (the model's blinks of blink-profiles) draw every lid triangle.
         """
         mesh = self.mesh
         lid_v, lid_tris, _ = self._lids
