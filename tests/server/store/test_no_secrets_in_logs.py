@@ -29,11 +29,15 @@ pytestmark = pytest.mark.slow  # `perceptlab serve` in a subprocess, under a loa
 ADMIN_TOKEN = "logs-admin-token-" + "7" * 24
 PANEL, QUESTIONS = 8, 4  # participants on prolific-test and on people-questions
 KILL_EVERY_S = 0.15
+# Storms of kills with calm between, as failovers come: a kill every 0.15 s without end left a
+# loaded machine's slower requests (a session start, the dashboard's list) no window to commit in.
+STORM_S, CALM_S = 1.5, 1.0
 RETRY_FOR_S = 60
 
 
 class Killer(threading.Thread):
-    """Terminates every connection to the database but its own, every `KILL_EVERY_S`."""
+    """Terminates every connection to the database but its own, every `KILL_EVERY_S` during a
+    storm of `STORM_S`, then leaves it alone for `CALM_S`."""
 
     def __init__(self, database_url: str) -> None:
         super().__init__(daemon=True)
@@ -46,7 +50,12 @@ class Killer(threading.Thread):
 
     def run(self) -> None:
         with self.admin.connect() as connection:
+            storm_ends = time.monotonic() + STORM_S
             while not self.done.wait(KILL_EVERY_S):
+                if time.monotonic() > storm_ends:
+                    if self.done.wait(CALM_S):
+                        break
+                    storm_ends = time.monotonic() + STORM_S
                 self.killed += connection.execute(
                     text(
                         "SELECT count(pg_terminate_backend(pid)) FROM pg_stat_activity "

@@ -31,7 +31,8 @@ from perceptlab.server.data.export_tables import participants_table
 from perceptlab.server.design.loading import DesignError, load_design
 from perceptlab.server.planning.bots import simulate
 from perceptlab.server.review.decisions import decide
-from perceptlab.server.store.models import Trial
+from perceptlab.server.store.models import Trial, utcnow
+from perceptlab.server.trust.quality import MIN_FRACTION
 from sqlalchemy import select
 
 TOKEN = "t0ken-for-the-quality-tests"
@@ -141,9 +142,19 @@ def test_a_session_as_long_as_its_clips_without_time_to_answer_is_held(client):
     (90 % of that time) lets them complete; answering takes time too."""
     state = started(client, SLUG, prolific=pid())
     take_part(client, state)
-    seconds = participant(client, state).min_seconds
+    stored = participant(client, state)
+    seconds = stored.min_seconds
     assert seconds and seconds > 1  # five real clips
-    backdate(client, state, minutes=seconds / 60)
+    # Just past the panel's refusal (90 % of the clips' time), so the answers' 300 ms each is
+    # what holds it; the wall time until `finish` counts too and must not release the code, so
+    # the session is placed at the window's start, not at the clips' full time (which left only
+    # a 0.1 x clips + 300 ms x answers margin, spent by a loaded machine).
+    answers = len(state["trials"])
+    window = answers * 0.3
+    elapsed = (utcnow() - stored.started_at).total_seconds()
+    target = MIN_FRACTION * seconds + 0.1
+    assert window > 1.0  # the room left for the one request below
+    backdate(client, state, minutes=(target - elapsed) / 60)
     done = finish(client, state).json()
     assert done["held"] is True and done["completion_code"] is None
     [row] = listed(client).values()
