@@ -1,12 +1,14 @@
 """Simulated studies stored as the server stores them, for the replication bundle's tests
-(tests/server/data/test_bundle.py, test_bundle_r.py).
+(tests/server/data/test_bundle.py, test_bundle_r.py) and the methods text's
+(tests/server/data/test_methods.py).
 
 :func:`stored_study` puts simulated participants of a design from experiments/ into a database:
 a version, participants with their scheduled trials and responses (the design's `simulate:`
-ratings, or each participant's own mean plus noise; a fixed pair's first alternative chosen more
-often), the adaptive procedures' trials answered by the bots' observer model, and three more
-participants the analysis leaves out: one who never finished, one the experimenter excluded,
-one who rated a clip before its end.
+ratings, or an effect of the first within factor, each participant's own mean and noise; a
+fixed pair's first alternative chosen more often), the adaptive procedures' trials answered by
+the bots' observer model, sessions of 10 to 16 minutes, and after them participants the
+analysis leaves out: by default three, one who never finished, one the experimenter excluded,
+one who rated a clip before its end (the methods text's tests leave out only the first).
 """
 
 from __future__ import annotations
@@ -33,16 +35,22 @@ from helpers.observers import run_staircases
 from helpers.paths import EXPERIMENTS
 
 PANEL_ID = "PANELID"  # every simulated participant's client_id starts with it
+LEFT_OUT = ("unfinished", "excluded", "unplayed")  # whom the analysis leaves out, and why
 START = datetime(2026, 12, 1, 9, 0, tzinfo=UTC)
 
 
 def _rating(design, model, levels, offset, rng):
-    """The design's `simulate:` model's rating; without one, the participant's own mean (the
-    offset: participants differ, as real ones do) plus noise, on the scale."""
+    """The design's `simulate:` model's rating; without one, the scale's middle, a fifth of
+    the scale more at the first within factor's first level (an effect for the analysis to
+    find), the participant's own offset (participants differ, as real ones do) and noise, on
+    the scale."""
     if model is not None:
         return model.rating(levels, offset, rng)
     low, high = design.first_scale.bounds
-    return on_scale(design, (low + high) / 2 + offset + rng.gauss(0, (high - low) / 5))
+    mean = (low + high) / 2
+    if design.within and levels.get(design.within[0].name) == design.within[0].levels[0]:
+        mean += (high - low) / 5
+    return on_scale(design, mean + offset + rng.gauss(0, (high - low) / 5))
 
 
 def _offset(design, model, rng):
@@ -119,11 +127,21 @@ def _scheduled_trials(design, person, ratings, rng) -> list[tuple[Trial, float]]
 
 
 def stored_study(
-    url: str, name, participants: int | None = None, seed: int = 1, clips: Path | None = None
+    url: str,
+    name,
+    participants: int | None = None,
+    seed: int = 1,
+    clips: Path | None = None,
+    left_out: tuple[str, ...] = LEFT_OUT,
 ) -> str:
     """A database at `url` holding simulated participants of experiments/NAME.yaml (or of the
     design file `name`, a Path); its slug. With `clips`, a folder where a small file stands
-    for each clip, pinned by its real digest; without, made-up digests are pinned."""
+    for each clip, pinned by its real digest; without, made-up digests are pinned. After the
+    `participants` (default: the design's target) come one of each of `left_out`, in its
+    order: "unfinished" never completed, "excluded" was excluded by the experimenter,
+    "unplayed" rated the last clip before its end."""
+    unknown = set(left_out) - set(LEFT_OUT)
+    assert not unknown, f"left_out: not one of {LEFT_OUT}: {sorted(unknown)}"
     path = name if isinstance(name, Path) else EXPERIMENTS / f"{name}.yaml"
     loaded = load_design(path, check_files=False)
     design = loaded.design
@@ -144,8 +162,10 @@ def stored_study(
         if clips is not None:
             digests = pin(ClipLibrary(clips), design_files(design))
         version_id, _ = _find_or_create_version(session, loaded, digests)
-        for number in range(count + 3):  # the last three: unfinished, excluded, unplayed
+        for number in range(count + len(left_out)):
+            role = left_out[number - count] if number >= count else "analysed"
             started = START + timedelta(hours=number)
+            duration = timedelta(minutes=10 + number % 7)  # a median and a mean that differ
             person = Participant(
                 version_id=version_id,
                 token=uuid.uuid4().hex,
@@ -153,7 +173,7 @@ def stored_study(
                 seed=seed * 1000 + number,
                 between=cells[number % len(cells)],
                 started_at=started,
-                completed_at=None if number == count else started + timedelta(minutes=20),
+                completed_at=None if role == "unfinished" else started + duration,
             )
             session.add(person)
             session.flush()
@@ -161,8 +181,8 @@ def stored_study(
                 answered = _staircase_trials(design, person, rng)
             else:
                 answered = _scheduled_trials(design, person, ratings, rng)
-            _respond(session, person, answered, unplayed=number == count + 2)
-            if number == count + 1:
+            _respond(session, person, answered, unplayed=role == "unplayed")
+            if role == "excluded":
                 session.add(Decision(participant_id=person.id, decision="exclude",
                                      reason="reported a broken screen"))  # fmt: skip
     engine.dispose()

@@ -2,9 +2,10 @@
 numbers checked against the report's own result.
 
 The rating designs' data are stored as the server stores a session (an experiment version of
-the design file, participants, their scheduled trials and responses), from the design's
-`simulate:` model or, where it has none, a model with an effect of its first within factor;
-one more participant leaves without completing, so the exclusion rules have a reason to give.
+the design file, participants, their scheduled trials and responses: helpers/bundles.py), from
+the design's `simulate:` model or, where it has none, a model with an effect of its first
+within factor; one more participant leaves without completing, so the exclusion rules have a
+reason to give.
 The numbers of the text are parsed back and compared with the unrounded numbers of the
 report's result (`reports.analysed`, the object `perceptlab analyze SLUG` prints) at the
 rounding the text prints them to.
@@ -12,121 +13,27 @@ rounding the text prints them to.
 
 from __future__ import annotations
 
-import random
 import re
-import uuid
-from datetime import UTC, datetime, timedelta
 
 import pytest
+from helpers.bundles import stored_study
 from helpers.paths import EXPERIMENTS
 from perceptlab.analysis.report import apa
 from perceptlab.analysis.report.text import to_text
 from perceptlab.server.data.methods import analysed, gathered, methods_text, written
 from perceptlab.server.design.loading import load_design
-from perceptlab.server.design.schedule import between_cells, schedule
 from perceptlab.server.design.schema import Design
-from perceptlab.server.planning.simulated_ratings import on_scale
 from perceptlab.server.store.db import make_engine, make_sessionmaker
-from perceptlab.server.store.models import (
-    Experiment,
-    ExperimentVersion,
-    Participant,
-    Response,
-    Trial,
-)
-
-T0 = datetime(2026, 12, 1, 9, 0, tzinfo=UTC)
-
-
-def _mean(design: Design, levels: dict[str, str]) -> float:
-    """The expected rating: the design's simulate model, else the scale's middle plus an
-    effect of the first within factor's first level (a fifth of the scale)."""
-    if design.simulate is not None:
-        from perceptlab.server.planning.simulated_ratings import RatingModel
-
-        return RatingModel.of(design).mean(levels)
-    low, high = design.first_scale.bounds
-    first = design.within[0]
-    return (low + high) / 2 + (
-        0.2 * (high - low) if levels.get(first.name) == first.levels[0] else 0
-    )
 
 
 def store_study(
     url: str, name: str, participants: int | None = None, seed: int = 3, folder=EXPERIMENTS
 ) -> Design:
-    """The design file `name` (in `folder`) stored as version 1, and its simulated sessions."""
-    loaded = load_design(folder / f"{name}.yaml", check_files=False)
-    design = loaded.design
-    rng = random.Random(seed)
-    low, high = design.first_scale.bounds
-    span = high - low
-    cells = between_cells(design)
-    count = participants or design.target_participants
-    with make_sessionmaker(make_engine(url))() as session:
-        experiment = Experiment(slug=design.slug)
-        session.add(experiment)
-        session.flush()
-        version = ExperimentVersion(
-            experiment_id=experiment.id,
-            number=1,
-            sha256=loaded.sha256,
-            title=design.title,
-            text=loaded.text,
-            design=design.model_dump(mode="json"),
-            clip_dir=str(loaded.clip_dir),
-            clip_pins={},
-        )
-        session.add(version)
-        session.flush()
-        for number in range(count + 1):  # the last one leaves early
-            complete = number < count
-            started = T0 + timedelta(hours=number)
-            person = Participant(
-                version_id=version.id,
-                token=uuid.uuid4().hex,
-                client_id=uuid.uuid4().hex,
-                seed=seed + number,
-                between=cells[number % len(cells)],
-                device_class="desktop",
-                started_at=started,
-                completed_at=started + timedelta(minutes=10 + number % 7) if complete else None,
-            )
-            session.add(person)
-            session.flush()
-            offset = rng.gauss(0, 0.1 * span)
-            planned = schedule(design, seed + number, person.between)
-            for index, trial in enumerate(planned if complete else planned[:3]):
-                shown = started + timedelta(seconds=5 * index)
-                row = Trial(
-                    participant_id=person.id,
-                    index=index,
-                    block=trial.block,
-                    stimulus=trial.stimulus,
-                    levels=trial.levels,
-                    practice=trial.practice,
-                    catch=trial.catch,
-                )
-                session.add(row)
-                session.flush()
-                value = on_scale(
-                    design, _mean(design, trial.levels) + offset + rng.gauss(0, 0.15 * span)
-                )
-                session.add(
-                    Response(
-                        trial_id=row.id,
-                        participant_id=person.id,
-                        idempotency_key=uuid.uuid4().hex,
-                        value=value,
-                        rt_ms=900.0,
-                        plays=1,
-                        shown_at=shown,
-                        rating_enabled_at=shown + timedelta(seconds=2),
-                        responded_at=shown + timedelta(seconds=3),
-                    )
-                )
-        session.commit()
-    return design
+    """The design file `name` (in `folder`) stored as version 1 with its simulated sessions
+    (helpers/bundles.py), one more participant leaving without completing; the design."""
+    path = folder / f"{name}.yaml"
+    stored_study(url, path, participants, seed=seed, left_out=("unfinished",))
+    return load_design(path, check_files=False).design
 
 
 def _text_and_result(url: str, slug: str, fmt: str = "md") -> tuple[str, dict, object]:
