@@ -12,9 +12,9 @@ Measures
   checked to be the view's frames of those poses, and their pixels to change as the lids do.
 - Mouth corners: each corner's 11 × 11 pixel patch of the clip's first (neutral) frame tracked
   through the clip's frames by the least sum of squared differences over whole-pixel shifts,
-  refined to sub-pixel by a parabola through the neighbouring sums. The patch is centred where
-  the rig's mouth-corner anchors project at rest (only to place the patch; the displacement is
-  read from the frames alone).
+  refined to sub-pixel by a parabola through the neighbouring sums (``helpers.tracking``). The
+  patch is centred where the rig's mouth-corner anchors project at rest (only to place the
+  patch; the displacement is read from the frames alone).
 
 The thresholds are stated beside each assertion: a correlation of at least 0.95 with the curve
 (Pearson's r over the clip's frames), monotone within 1 % of the open eye's area.
@@ -27,8 +27,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers.tracking import track_patch
+from perceptlab.stimuli.mesh.eye_shading import EyeState
 from perceptlab.stimuli.mesh.parts import EYE
-from perceptlab.stimuli.mesh.shading import EyeState
 from perceptlab.stimuli.mesh.views import SUPERSAMPLE, mesh_eyes, mesh_face
 from perceptlab.stimuli.pipeline.blink_clip import render_blink
 from perceptlab.stimuli.pipeline.smile_clip import _motion, character_blendshapes, render_smile
@@ -92,27 +93,6 @@ def test_visible_eyeball_follows_the_blink_channel_in_the_smile_view() -> None:
     assert not np.array_equal(frames[0], frames[1]) and np.array_equal(frames[0], frames[2])
 
 
-def _track(first: np.ndarray, frame: np.ndarray, cx: float, cy: float) -> np.ndarray:
-    """(dx, dy) pixels of the patch of ``first`` at (cx, cy) in ``frame`` (module docstring)."""
-    r, s = 5, 7
-    x, y = int(round(cx)), int(round(cy))
-    patch = first[y - r : y + r + 1, x - r : x + r + 1]
-    ssd = np.empty((2 * s + 1, 2 * s + 1))
-    for j in range(-s, s + 1):
-        for i in range(-s, s + 1):
-            moved = frame[y + j - r : y + j + r + 1, x + i - r : x + i + r + 1]
-            ssd[j + s, i + s] = ((moved - patch) ** 2).sum()
-    jy, ix = np.unravel_index(int(np.argmin(ssd)), ssd.shape)
-
-    def vertex(a: float, b: float, c: float) -> float:
-        bend = a - 2 * b + c
-        return 0.0 if bend <= 0 else 0.5 * (a - c) / bend
-
-    oy = vertex(*ssd[jy - 1 : jy + 2, ix]) if 0 < jy < 2 * s else 0.0
-    ox = vertex(*ssd[jy, ix - 1 : ix + 2]) if 0 < ix < 2 * s else 0.0
-    return np.array([ix - s + ox, jy - s + oy])
-
-
 @pytest.mark.slow  # about 25 frames of the whole head at 192 x 144
 def test_rendered_mouth_corners_follow_the_smile_curve() -> None:
     w_px, h_px = 192, 144
@@ -135,7 +115,7 @@ def test_rendered_mouth_corners_follow_the_smile_curve() -> None:
     for corner in (0, 1):  # mouth_r, mouth_l (the markers' order)
         factor = getattr(view, "supersample", SUPERSAMPLE)
         cx, cy = x[corner] / factor, y[corner] / factor
-        moved = np.array([_track(grey[0], g, cx, cy) for g in grey])
+        moved = np.array([track_patch(grey[0], g, cx, cy) for g in grey])
         size = np.hypot(*moved.T)
         assert size[smile < 1e-6].max() < 0.3, f"corner {corner} moves at rest"
         assert size.max() > 1.5, f"corner {corner}: {size.max():.2f} px at most"

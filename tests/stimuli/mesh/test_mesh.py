@@ -12,6 +12,7 @@ import imageio_ffmpeg
 import numpy as np
 import pytest
 from helpers.paths import ROOT
+from helpers.tracking import follow_patch
 from perceptlab.stimuli.mesh.characters import CHARACTERS_3D, character3d
 from perceptlab.stimuli.mesh.geometry import head_mesh
 from perceptlab.stimuli.mesh.parts import lid_margins
@@ -30,7 +31,6 @@ from perceptlab.stimuli.models.smiles import CONDITIONS, condition
 from perceptlab.stimuli.pipeline.build import ClipSpec, build_clips
 from perceptlab.stimuli.pipeline.clip import read_curve_csv
 from perceptlab.stimuli.schematic.face import EyeRegion, character
-from scipy import ndimage
 
 
 def _decode(path: Path) -> np.ndarray:
@@ -256,42 +256,12 @@ def test_blink_clip_eye_area_follows_the_blink_curve(tmp_path: Path, character, 
     assert closure.max() == pytest.approx(1.0, abs=0.15) and area.min() < 0.15 * area.max()
 
 
-def _mouth_corner(
-    frame: np.ndarray, box: tuple[int, int, int, int], name: str
-) -> tuple[float, float]:
-    """The rightmost point of the lips inside ``box`` (rows, columns): the largest blob of bright
-    pixels whose chromaticity is nearer the lips' than the skin's, its edge with sub-pixel
-    weights."""
-    look = character3d(name).look
-    r0, r1, c0, c1 = box
-    f = frame[r0:r1, c0:c1].astype(float)
-    chroma = f / np.maximum(f.sum(-1), 1)[..., None]
-    ref = lambda rgb: np.asarray(rgb, float) / sum(rgb)  # noqa: E731
-    to_lips = np.linalg.norm(chroma - ref(look.lips), axis=-1)
-    to_skin = np.linalg.norm(chroma - ref(look.skin), axis=-1)
-    lips = np.clip((to_skin - to_lips) / 0.03 + 0.5, 0, 1)  # soft: 0.5 where equidistant
-    lips *= f.max(axis=-1) > 0.4 * max(look.lips)  # not the mouth's dark, reddish interior
-    labels, _ = ndimage.label(lips >= 0.5)
-    sizes = np.bincount(labels.ravel())
-    sizes[0] = 0
-    lips = lips * (labels == np.argmax(sizes))  # the mouth: the largest lip-coloured blob
-    column = lips.max(axis=0)
-    c = np.flatnonzero(column >= 0.5).max()
-    x = c + (column[c + 1] if c + 1 < len(column) else 0.0)  # the edge's partial coverage
-    weights = lips[:, max(c - 2, 0) : c + 1]
-    y = (weights.sum(axis=1) * np.arange(len(weights))).sum() / weights.sum()
-    return c0 + x, r0 + y + 0.5
-
-
 @pytest.mark.slow
-@pytest.mark.xfail(
-    strict=True,
-    reason="hm08 heads: the lips' paint now ends within 1 px of the corner anchors "
-    "(test_mouth.py), but this colour tracker finds the corner to whole pixels and takes the "
-    "corner crease's reddish shade for lip: in SN-TN at 320 x 240 its x follows the anchor "
-    "with r = 0.94 (0.95 asked)",
-)
 def test_smile_clip_mouth_corner_follows_the_markers_curve(tmp_path: Path) -> None:
+    """The left mouth corner of KB's posed smile, in its SN-TN and SL-TL clips (H.264, 320 x
+    240), moves on screen as the rig's mouth_l anchor projects: its 11 x 11 patch of the
+    neutral first frame followed through the decoded frames (grey) by least SSD, sub-pixel
+    (``helpers.tracking``), each frame searched around the last one's shift."""
     rec = next(s for s in smile_data() if s.smile == "KB_p1")  # mouth corner moves 14.5 mm
     make = {
         "model": "smile",
@@ -327,11 +297,9 @@ def test_smile_clip_mouth_corner_follows_the_markers_curve(tmp_path: Path) -> No
             [rig.pose(markers=m, neutral=rec.vertices[0])[rig.mesh.anchors[1]] for m in at_fps]
         )
         x, y, _ = view.camera.project(corner)
-        expected = np.stack([x, y], 1) / SUPERSAMPLE
-        c0, r0 = expected.min(axis=0).astype(int) - 12
-        c1, r1 = expected.max(axis=0).astype(int) + 12
-        box = (r0, r1, c0, c1)
-        tracked = np.array([_mouth_corner(f, box, "KB") for f in frames])
+        expected = np.stack([x, y], 1) / getattr(view, "supersample", SUPERSAMPLE)
+        grey = frames.astype(float).mean(axis=3)
+        tracked = follow_patch(grey, *expected[0])
         move, seen = expected - expected[0], tracked - tracked[0]
         assert len(frames) > 20 and np.hypot(*move.T).max() > 6  # it travels several pixels
         for k in range(2):
