@@ -2,8 +2,9 @@
 
 `start`, `answer` and `count` are the API tests' steps on the `client` fixture (the demo by
 default); `app_client`, `begin`, `started`, `answer_all` and `finish` those of the quota,
-identity and panel tests, on an app of their own; `finish_on_panel` a whole panel session on
-a live server, over HTTP.
+identity and panel tests, on an app of their own; `take_part` a whole rated session on a test
+client (the dashboard's and the lock's tests); `finish_on_panel` a whole panel session on a live
+server, over HTTP.
 
 `backdate` moves a session's clock back (its start and every response and event), which is how
 these tests let time pass: a session that has been quiet for a while, or one that took as long
@@ -100,6 +101,24 @@ def answer_all(client, state: dict, value: int = 4, **fields) -> None:
 
 def finish(client, state: dict):
     return client.post(f"/api/participants/{state['token']}/complete")
+
+
+def take_part(client, slug: str = "demo", offset: int = 0) -> None:
+    """A whole session of `slug`: started, every trial rated 1 + (index + offset) % 7 with its
+    clip played to its end, completed. The ratings vary with the trial and with `offset`, so
+    that a few such participants give an analysis variance to work with."""
+    state = started(client, slug)
+    for trial in state["trials"]:
+        body = {
+            "trial_index": trial["index"],
+            "value": 1 + (trial["index"] + offset) % 7,
+            "rt_ms": 800,
+            "plays": 1,
+            "idempotency_key": uuid.uuid4().hex,
+            "rating_enabled_at": "2026-12-14T10:00:00Z",
+        }
+        assert client.post(f"/api/participants/{state['token']}/responses", json=body).is_success
+    assert finish(client, state).is_success
 
 
 def participant(client, state: dict) -> Participant:

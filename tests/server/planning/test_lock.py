@@ -9,12 +9,12 @@ import json
 import os
 import subprocess
 import sys
-import uuid
 
 import pytest
 from fastapi.testclient import TestClient
 from helpers.clips import build_design_clips
 from helpers.paths import ROOT
+from helpers.taking_part import take_part
 from perceptlab.server.config import Settings
 from perceptlab.server.http.app import create_app
 from perceptlab.server.store.db import make_engine
@@ -54,21 +54,6 @@ def _client(sqlite_url, folder) -> TestClient:
     return TestClient(create_app(settings), headers={"Authorization": f"Bearer {TOKEN}"})
 
 
-def _take_part(client: TestClient, offset: int) -> None:
-    state = client.post("/api/e/locked/participants", json={"client_id": uuid.uuid4().hex}).json()
-    for trial in state["trials"]:
-        body = {
-            "trial_index": trial["index"],
-            "value": 1 + (trial["index"] + offset) % 7,
-            "rt_ms": 800,
-            "plays": 1,
-            "idempotency_key": uuid.uuid4().hex,
-            "rating_enabled_at": "2026-12-14T10:00:00Z",
-        }
-        assert client.post(f"/api/participants/{state['token']}/responses", json=body).is_success
-    assert client.post(f"/api/participants/{state['token']}/complete").is_success
-
-
 def _cli(sqlite_url, folder, *args: str) -> subprocess.CompletedProcess:
     env = {**os.environ, "DATABASE_URL": sqlite_url, "PERCEPTLAB_EXPERIMENTS_DIR": str(folder)}
     return subprocess.run(
@@ -84,7 +69,7 @@ def _cli(sqlite_url, folder, *args: str) -> subprocess.CompletedProcess:
 def test_a_lock_is_shown_everywhere_and_a_changed_plan_is_named(sqlite_url, folder):
     with _client(sqlite_url, folder) as client:
         for offset in range(4):
-            _take_part(client, offset)
+            take_part(client, "locked", offset)
         page = client.get("/admin").text
         assert "not preregistered" in page
 

@@ -4,10 +4,10 @@ are downloads behind the admin token."""
 from __future__ import annotations
 
 import io
-import uuid
 import zipfile
 
 import pytest
+from helpers.taking_part import take_part
 from perceptlab.server.config import Settings
 from perceptlab.server.http.app import create_app
 
@@ -21,28 +21,13 @@ def app_settings(sqlite_url, experiments_dir) -> Settings:
     return Settings(database_url=sqlite_url, experiments_dir=experiments_dir, admin_token=TOKEN)
 
 
-def take_part(client, slug: str = "demo") -> None:
-    state = client.post(f"/api/e/{slug}/participants", json={"client_id": uuid.uuid4().hex}).json()
-    for trial in state["trials"]:
-        body = {
-            "trial_index": trial["index"],
-            "value": 1 + (trial["index"] * 5 + len(state["token"])) % 7,
-            "rt_ms": 700,
-            "plays": 1,
-            "idempotency_key": uuid.uuid4().hex,
-            "rating_enabled_at": "2026-12-14T10:00:00Z",
-        }
-        assert client.post(f"/api/participants/{state['token']}/responses", json=body).is_success
-    assert client.post(f"/api/participants/{state['token']}/complete").is_success
-
-
 @pytest.mark.slow
 def test_the_study_links_its_methods_text_and_bundle_for_the_admin_only(app_settings):
     from fastapi.testclient import TestClient
 
     with TestClient(create_app(app_settings)) as client:
-        for _ in range(4):
-            take_part(client)
+        for offset in range(4):
+            take_part(client, "demo", offset)
         # nobody logged in: refused, and nothing of the study in the answer
         for path in (METHODS, BUNDLE):
             refused = client.get(path)
