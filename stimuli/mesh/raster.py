@@ -119,8 +119,8 @@ class Raster:
         """The pixels where ``mask`` holds (pixel indices shifted by ``−offset``)."""
         return Raster(self.pix[mask] - offset, self.tri[mask], self.weights[mask], self.q[mask])
 
-    def interpolate(self, values: np.ndarray, triangles: np.ndarray) -> np.ndarray:
-        """Per-pixel values of per-vertex ``values`` (n or n × k)."""
+    def corners(self, triangles: np.ndarray) -> tuple[tuple[np.ndarray, np.ndarray], ...]:
+        """Each pixel's three corners: (vertex indices, weights) per corner (cached)."""
         cache = self.__dict__.setdefault("_corners", {})
         key = id(triangles)
         if key not in cache:
@@ -129,7 +129,16 @@ class Raster:
             cache[key] = tuple(
                 (np.ascontiguousarray(t[:, k]), np.ascontiguousarray(w[:, k])) for k in range(3)
             )
-        (i0, w0), (i1, w1), (i2, w2) = cache[key]
+        return cache[key]
+
+    def interpolate(
+        self, values: np.ndarray, triangles: np.ndarray, rows: np.ndarray | None = None
+    ) -> np.ndarray:
+        """Per-pixel values of per-vertex ``values`` (n or n × k); with ``rows``, at those
+        pixels only (the same numbers as those rows of the whole)."""
+        (i0, w0), (i1, w1), (i2, w2) = self.corners(triangles)
+        if rows is not None:
+            i0, i1, i2, w0, w1, w2 = (a[rows] for a in (i0, i1, i2, w0, w1, w2))
         if values.ndim == 2:
             w0, w1, w2 = w0[:, None], w1[:, None], w2[:, None]
         # (v0 w0 + v1 w1) + v2 w2, the same roundings as the plain expression, in two buffers.
