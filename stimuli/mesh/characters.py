@@ -1,11 +1,11 @@
 """The 3-D characters of the mesh renderer: each one's head geometry and look, one rig for all.
 
-A :class:`Shape3D` holds the numbers :func:`~.mesh.build_head` turns into a mesh (mm; x to the
-viewer's right, y up with the eye line at 0, z towards the camera); a :class:`Look` the colours
-and the shading style. Blink characters (Ch2): ``photoreal`` and ``cartoon``; smile characters
-(Ch3, Ch4): ``SD`` (female) and ``KB`` (male), built after their actors' proportions, and ``CP``,
-the cartoon-like character of Ch4 Exp2. Every character shares the rig (:mod:`~.rig`): the same
-eyelid parametrisation and the same seven smile anchors, so one curve drives each alike.
+A :class:`Shape3D` holds the numbers :func:`~.mesh.mannequin.build_head` turns into a mesh (mm; x to
+the viewer's right, y up with the eye line at 0, z towards the camera); a :class:`Look` the colours
+and the shading style. Blink characters (Ch2): ``photoreal`` and ``cartoon``; smile characters (Ch3,
+Ch4): ``SD`` (female) and ``KB`` (male), built after their actors' proportions, and ``CP``, the
+cartoon-like character of Ch4 Exp2. Every character shares the rig (:mod:`~.rig`): the same eyelid
+parametrisation and the same seven smile anchors, so one curve drives each alike.
 
 Notes
 -----
