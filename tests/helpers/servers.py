@@ -1,6 +1,7 @@
 """Servers the tests start as separate processes: `perceptlab serve` as a user starts it (with
 its output in a file, when a test reads its errors) and Debian's nginx with the shipped
-configuration; and the free port each listens on."""
+configuration; and the free port each listens on. `bots_server`: `perceptlab serve` set up for
+simulated participants (planning/bots.py)."""
 
 from __future__ import annotations
 
@@ -13,6 +14,7 @@ import subprocess
 import sys
 import time
 from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 import httpx
@@ -97,6 +99,21 @@ class LiveServer:
             text=True,
             check=False,
         )
+
+
+@contextmanager
+def bots_server(database_url: str, experiments: Path, **env: str) -> Iterator[LiveServer]:
+    """`perceptlab serve` for simulated participants, started and, on leaving, stopped. Two
+    processes render an adaptive design's clips as the bots ask for them, and the per-address
+    limit on session starts is off for 127.0.0.1, where every bot starts from (it would
+    throttle the run, not protect it). `env`: more settings, or these replaced."""
+    bots = {"PERCEPTLAB_RENDER_WORKERS": "2", "PERCEPTLAB_RATE_LIMIT_EXEMPT": '["127.0.0.1"]'}
+    server = LiveServer(database_url, experiments, **{**bots, **env})
+    server.start()
+    try:
+        yield server
+    finally:
+        server.stop()
 
 
 class LoggedServer(LiveServer):

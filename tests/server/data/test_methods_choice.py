@@ -11,9 +11,9 @@ import json
 import re
 
 import pytest
-from helpers.observers import DEMO
+from helpers.observers import small_demo
 from helpers.paths import EXPERIMENTS
-from helpers.servers import LiveServer
+from helpers.servers import bots_server
 from perceptlab.server.data.methods import gathered, written
 from perceptlab.server.design.schema import Design
 from perceptlab.server.planning.bots import simulate
@@ -40,26 +40,11 @@ def _close(printed: str, value: float, decimals: int) -> bool:
 
 @pytest.mark.slow
 def test_the_2afc_design_s_results_are_the_choice_report_s(tmp_path, sqlite_url):
-    folder = tmp_path / "experiments"
-    folder.mkdir()
-    text = DEMO.read_text().replace("dir: ../stimuli/clips/blink-duration-2afc", "dir: clips")
-    design_file = folder / DEMO.name
-    design_file.write_text(  # small clips, rendered on demand
-        text.replace("width: 320", "width: 64").replace("height: 240", "height: 48")
-    )
-    server = LiveServer(
-        sqlite_url,
-        folder,
-        PERCEPTLAB_RENDER_WORKERS="2",
-        PERCEPTLAB_RATE_LIMIT_EXEMPT='["127.0.0.1"]',
-    )
-    server.start()
-    try:
+    design_file = small_demo(tmp_path / "experiments")
+    with bots_server(sqlite_url, design_file.parent) as server:
         summary = asyncio.run(
             simulate(server.url, "blink-duration-2afc", 20, 10, seed=5, design_file=design_file)
         )
-    finally:
-        server.stop()
     assert summary["errors"] == [] and summary["completed"] == 20
     with make_sessionmaker(make_engine(sqlite_url))() as session:
         facts = gathered(session, "blink-duration-2afc")

@@ -21,7 +21,7 @@ from helpers.adaptive_sessions import (
     two_staircases,
 )
 from helpers.clips import build_design_clips
-from helpers.servers import LiveServer
+from helpers.servers import bots_server
 from helpers.taking_part import app_client
 from perceptlab.analysis import Staircase
 from perceptlab.server.design.adaptive import alternative_make, clip_file
@@ -179,17 +179,8 @@ def test_clips_not_ready_are_answered_retry_and_the_start_resumed(
 @pytest.mark.slow
 def test_simulated_participants_run_adaptive_sessions_to_their_end(sqlite_url, tmp_path):
     folder = site(tmp_path, two_staircases())
-    server = LiveServer(
-        sqlite_url,
-        folder,
-        PERCEPTLAB_RENDER_WORKERS="2",
-        PERCEPTLAB_RATE_LIMIT_EXEMPT='["127.0.0.1"]',
-    )
-    server.start()
-    try:
+    with bots_server(sqlite_url, folder) as server:
         summary = asyncio.run(simulate(server.url, "stairs", 3, 3, seed=4, deadline_s=60))
-    finally:
-        server.stop()
     assert summary["completed"] == 3, summary
     rows = exported(sqlite_url, "stairs")
     per_session = {row["participant"] for row in rows}

@@ -11,7 +11,7 @@ from pathlib import Path
 import httpx
 import pandas as pd
 import pytest
-from helpers.observers import DEMO, demo, run_staircases
+from helpers.observers import demo, run_staircases
 from perceptlab.analysis import threshold_estimates
 from perceptlab.server.catalog.clips import ClipLibrary
 from perceptlab.server.design.adaptive import alternative_make, clip_file, grid_clips
@@ -155,31 +155,17 @@ def test_twenty_bots_through_the_server_give_the_declared_thresholds(tmp_path, s
     import asyncio
     import json
 
-    from helpers.servers import LiveServer
+    from helpers.observers import small_demo
+    from helpers.servers import bots_server
     from perceptlab.server.planning.bots import simulate
 
-    folder = tmp_path / "experiments"
-    folder.mkdir()
-    text = DEMO.read_text().replace("dir: ../stimuli/clips/blink-duration-2afc", "dir: clips")
-    design_file = folder / DEMO.name
-    design_file.write_text(
-        text.replace("width: 320", "width: 64").replace("height: 240", "height: 48")
-    )
-    server = LiveServer(
-        sqlite_url,
-        folder,
-        PERCEPTLAB_RENDER_WORKERS="2",
-        PERCEPTLAB_RATE_LIMIT_EXEMPT='["127.0.0.1"]',
-    )
-    server.start()
-    try:
+    design_file = small_demo(tmp_path / "experiments")
+    with bots_server(sqlite_url, design_file.parent) as server:
         summary = asyncio.run(
             simulate(server.url, "blink-duration-2afc", 20, 20, seed=7, design_file=design_file)
         )
         assert summary["errors"] == [] and summary["completed"] == 20
         done = server.cli("analyze", "blink-duration-2afc", "--format", "json", "--n-boot", "200")
-    finally:
-        server.stop()
     assert done.returncode == 0, done.stderr
     result = json.loads(done.stdout)
     assert result["excluded"] == []
@@ -222,7 +208,7 @@ def test_bots_choosing_by_worths_give_their_bradley_terry_scale(tmp_path, sqlite
     import math
 
     from helpers.clips import build_design_clips
-    from helpers.servers import LiveServer
+    from helpers.servers import bots_server
     from perceptlab.server.planning.bots import simulate
 
     folder = tmp_path / "experiments"
@@ -231,14 +217,7 @@ def test_bots_choosing_by_worths_give_their_bradley_terry_scale(tmp_path, sqlite
     design_file.write_text(PAIRS_LIVE)
     build_design_clips(design_file)
     token = "pairs-bots-admin-token-0123456789"
-    server = LiveServer(
-        sqlite_url,
-        folder,
-        PERCEPTLAB_RATE_LIMIT_EXEMPT='["127.0.0.1"]',
-        PERCEPTLAB_ADMIN_TOKEN=token,
-    )
-    server.start()
-    try:
+    with bots_server(sqlite_url, folder, PERCEPTLAB_ADMIN_TOKEN=token) as server:
         summary = asyncio.run(
             simulate(server.url, "pairs-bots", 20, 10, seed=6, design_file=design_file)
         )
@@ -249,8 +228,6 @@ def test_bots_choosing_by_worths_give_their_bradley_terry_scale(tmp_path, sqlite
             headers={"Authorization": f"Bearer {token}"},
             timeout=60,
         )
-    finally:
-        server.stop()
     assert page.status_code == 200, page.text[:300]  # the dashboard's report: the same tables
     assert "Bradley-Terry scale values: levels of the compared factor" in page.text
     assert 'href="/admin/report.css"' in page.text and "data:image/png" in page.text
