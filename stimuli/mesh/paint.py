@@ -156,8 +156,12 @@ def brow_density(sh, x: np.ndarray, y: np.ndarray, toon: bool) -> np.ndarray:
     """Eyebrow coverage (0–1) at rest positions: an arch over each eye, thick at the nose end,
     thin at the tail; realistic brows are combed into hairs pointing outwards and up."""
     out = np.zeros(np.shape(x))
+    x_all, y_all = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
     for sgn in (-1, 1):
-        u = (sgn * x - (sh.eye_x - 16.0)) / 34.0
+        u = (sgn * x_all - (sh.eye_x - 16.0)) / 34.0
+        # Outside -0.03 < u < 1.03 the arch's `inside` is exactly 0 and so is its band.
+        on = np.flatnonzero((u > -0.03) & (u < 1.03))
+        u, x, y = u[on], x_all[on], y_all[on]
         uc = np.clip(u, 0, 1)
         yb = sh.brow_y + 2.0 + 4.0 * np.sin(np.pi * uc**0.8) - 3.0 * u
         half = 0.5 * sh.brow_height * (1.0 - 0.55 * uc)
@@ -168,7 +172,7 @@ def brow_density(sh, x: np.ndarray, y: np.ndarray, toon: bool) -> np.ndarray:
             angle = 0.9 - 1.1 * uc  # the hairs' direction turns from up to outwards
             along = (sgn * x) * np.sin(angle) - y * np.cos(angle)
             band *= 0.84 + 0.16 * np.sin(2 * np.pi * along / 1.3)
-        out = np.maximum(out, band)
+        out[on] = np.maximum(out[on], band)
     return out
 
 

@@ -124,10 +124,10 @@ class Raster:
         cache = self.__dict__.setdefault("_corners", {})
         key = id(triangles)
         if key not in cache:
-            t = triangles[self.tri]
             w = self.weights
             cache[key] = tuple(
-                (np.ascontiguousarray(t[:, k]), np.ascontiguousarray(w[:, k])) for k in range(3)
+                (column[self.tri], np.ascontiguousarray(w[:, k]))
+                for k, column in enumerate(_columns(triangles))
             )
         return cache[key]
 
@@ -151,6 +151,21 @@ class Raster:
         part *= w2
         out += part
         return out
+
+
+_COLUMNS: dict[int, tuple[np.ndarray, tuple[np.ndarray, ...]]] = {}
+
+
+def _columns(triangles: np.ndarray) -> tuple[np.ndarray, ...]:
+    """The three corner columns of a triangle array, each contiguous (kept for the arrays a
+    view shades every frame with, so a pixel's corners are three flat look-ups)."""
+    hit = _COLUMNS.get(id(triangles))
+    if hit is None or hit[0] is not triangles:
+        if len(_COLUMNS) >= 64:
+            _COLUMNS.clear()
+        hit = (triangles, tuple(np.ascontiguousarray(triangles[:, k]) for k in range(3)))
+        _COLUMNS[id(triangles)] = hit
+    return hit[1]
 
 
 SPAN_SLACK_PX = 0.01
@@ -204,15 +219,25 @@ def _inside(c: np.ndarray, fx: np.ndarray, fy: np.ndarray):
 
 
 def _block(sel, k: int, coef, x0, y0, bw, bh):
-    """Fragments of triangles whose boxes fit in ``k × k`` pixels, as ``(len(sel), k²)`` arrays."""
-    dx, dy = np.tile(np.arange(k), k), np.repeat(np.arange(k), k)
-    px = x0[sel, None] + dx
-    py = y0[sel, None] + dy
-    c = [coef[sel, j, None] for j in range(6)]
-    b1, b2, ok = _inside(c, px + 0.5, py + 0.5)
-    ok &= (dx < bw[sel, None]) & (dy < bh[sel, None])
-    t = np.broadcast_to(sel[:, None], ok.shape)
-    return t[ok], px[ok], py[ok], b1[ok], b2[ok]
+    """Fragments of triangles whose boxes fit in ``k × k`` pixels, tested as ``(len(sel), k²)``
+    arrays (row-major in the box). Each product ``c·fx`` (``c·fy``) is taken once per box
+    column (row) and the sums in :func:`_inside`'s order, so the numbers are its own."""
+    steps = np.arange(k)
+    fx = (x0[sel, None] + steps) + 0.5
+    fy = (y0[sel, None] + steps) + 0.5
+    c = coef[sel]
+    sums = []
+    for j in (0, 3):  # b = (c_j fx + c_j+1 fy) + c_j+2 at every (row, column) of the box
+        b = (c[:, j, None] * fx)[:, None, :] + (c[:, j + 1, None] * fy)[:, :, None]
+        b += c[:, j + 2, None, None]
+        sums.append(b.reshape(len(sel), k * k))
+    b1, b2 = sums
+    ok = (b1 >= -1e-9) & (b2 >= -1e-9) & (b1 + b2 <= 1 + 1e-9)
+    in_box = (steps < bw[sel, None])[:, None, :] & (steps < bh[sel, None])[:, :, None]
+    ok &= in_box.reshape(ok.shape)
+    box, cell = np.nonzero(ok)  # the order of a boolean mask's selection
+    t = sel[box]
+    return t, x0[t] + cell % k, y0[t] + cell // k, b1[ok], b2[ok]
 
 
 def _spans(sel, coef, x0, y0, bw, bh):
@@ -256,7 +281,17 @@ def _spans(sel, coef, x0, y0, bw, bh):
         np.arange(int(counts.sum())) - np.repeat(np.cumsum(counts) - counts, counts)
     )
     py = np.repeat(ry, counts)
-    b1, b2, ok = _inside(coef[t].T, px + 0.5, py + 0.5)
+    # _inside's sums, (c0 fx + c1 fy) + c2, with the row's products and constants repeated
+    # along it rather than gathered per pixel: the same numbers.
+    fx = px + 0.5
+    sums = []
+    for j in (0, 3):
+        b = np.repeat(c[j], counts) * fx
+        b += np.repeat(c[j + 1] * fy, counts)
+        b += np.repeat(c[j + 2], counts)
+        sums.append(b)
+    b1, b2 = sums
+    ok = (b1 >= -1e-9) & (b2 >= -1e-9) & (b1 + b2 <= 1 + 1e-9)
     return t[ok], px[ok], py[ok], b1[ok], b2[ok]
 
 
@@ -325,7 +360,7 @@ def rasterize(
     b[:, 0] *= 1.0 - g1 - g2
     b[:, 1] *= g1
     b[:, 2] *= g2
-    b /= b.sum(axis=1)[:, None]
+    b /= ((b[:, 0] + b[:, 1]) + b[:, 2])[:, None]  # b.sum(axis=1)'s sums, without its reduce
     return Raster(np.flatnonzero(mask), keep[tb], b, frag_q[best])
 
 

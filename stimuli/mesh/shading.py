@@ -69,7 +69,17 @@ def _painted_triangles(mesh: Mesh, paint: Paint) -> np.ndarray:
     y_low, y_high = low_high(paint.rest[:, 1])
     if paint.hair_rgb is not None:
         flags[low_high(paint.table[:, 8])[1] > -1.0 - SLACK_MM] |= HAIR_BIT
-    brow = (y_high > sh.brow_y + 2 - 10 - SLACK_MM) & (y_low < sh.brow_y + 2 + 10 + SLACK_MM)
+    # Brows: shade's band |y − brow_y − 2| < 10, and within it where brow_density can be more
+    # than 0: the arch's centre line lies 3.09 below to 4.09 above brow_y + 2, its half-width
+    # and soft edge add at most brow_height / 2 + 0.9, and each arch spans
+    # eye_x − 17.02 < |x| < eye_x + 19.02 (−0.03 < u < 1.03).
+    reach = 0.5 * sh.brow_height + 0.9
+    y0 = max(sh.brow_y + 2 - 10, sh.brow_y + 2 - 3.09 - reach) - SLACK_MM
+    y1 = min(sh.brow_y + 2 + 10, sh.brow_y + 2 + 4.09 + reach) + SLACK_MM
+    x_low, x_high = low_high(paint.rest[:, 0])
+    x0, x1 = sh.eye_x - 17.02 - SLACK_MM, sh.eye_x + 19.02 + SLACK_MM
+    arch = ((x_high > x0) & (x_low < x1)) | ((x_high > -x1) & (x_low < -x0))
+    brow = (y_high > y0) & (y_low < y1) & arch
     flags[skin & brow & (low_high(paint.rest[:, 2])[1] > -60 - SLACK_MM)] |= BROW_BIT
     if mesh.lash is not None:
         flags[low_high(mesh.lash[:, 0])[0] < 1.1 + SLACK_MM] |= LASH_BIT
@@ -91,11 +101,12 @@ def shade(
 ) -> np.ndarray:
     """Colours (0–255 float, one row per pixel of ``raster``) of the visible surface."""
     mat = mesh.material[raster.tri]
-    out = np.empty((len(mat), 3))
     eye, lid = mat == EYE, (mat == LID_UPPER) | (mat == LID_LOWER)
     rest = ~(eye | lid)
+    whole = len(mat) > 0 and bool(rest.all())  # e.g. the hm08 lids: skin, no eye or lid
+    out = None if whole else np.empty((len(mat), 3))
     if rest.any():  # lit per vertex (the triangles are a few pixels), painted per pixel
-        r = raster if rest.all() else raster.subset(rest)
+        r = raster if whole else raster.subset(rest)
         tris = mesh.triangles
         mask = np.zeros(len(vertices), bool)
         for corner, _ in r.corners(tris):
@@ -146,7 +157,13 @@ def shade(
             x_r = r.interpolate(paint.rest[:, 0], tris, low)
             shirt = _smoothstep(COLLAR_Y + 0.006 * x_r * x_r - y_r, -1.0, 1.0)[:, None]
             albedo[low] += shirt * (rgb01(look.shirt) - albedo[low])
-        out[rest] = albedo * surf[:, 3:6] + surf[:, 6:7]
+        colour = albedo * surf[:, 3:6]
+        colour += surf[:, 6:7]
+        if out is None:
+            out = colour
+        else:
+            out[rest] = colour
+    assert out is not None
     if eye.any():
         r = raster.subset(eye)
         a, h = eye_terms(mesh, look, r, vertices, normals, camera_eye)
@@ -159,4 +176,6 @@ def shade(
         out[lid] = shade_lids(
             look, r, mesh.triangles, vertices, normals, mesh.uv, upper, camera_eye
         )
-    return np.clip(out, 0.0, 1.0) * 255.0
+    np.clip(out, 0.0, 1.0, out=out)
+    out *= 255.0
+    return out

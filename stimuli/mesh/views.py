@@ -197,5 +197,8 @@ def clear_caches() -> None:
     from perceptlab.stimuli.mesh import geometry as mesh
     from perceptlab.stimuli.mesh import paint, rig
 
-    for cached in (mesh_eyes, mesh_face, rig._rig, paint._paint, mesh.build_head, mesh._profiles):
+    for cached in (
+        mesh_eyes, mesh_face, rig._rig, paint._paint, mesh.build_head, mesh._profiles,
+        mesh._hm08_head,
+    ):  # fmt: skip
         cached.cache_clear()
