@@ -27,6 +27,8 @@ from helpers.paths import ROOT
 # the probe and the server's bind, and no outgoing connection holds one either.
 _FIRST_PORT, _PORTS_PER_WORKER = 20_000, 400
 _WORKER = os.environ.get("PYTEST_XDIST_WORKER", "")
+# A start is waited for, not timed: on a loaded machine a server's first page can take seconds.
+START_S, PROBE_S = 90, 5
 _CANDIDATES: Iterator[int] | None = None
 if _WORKER.startswith("gw") and _WORKER[2:].isdigit():
     _block = _FIRST_PORT + int(_WORKER[2:]) % 30 * _PORTS_PER_WORKER
@@ -76,19 +78,34 @@ class LiveServer:
             str(self.experiments),
         ]
         self.process = subprocess.Popen(command, env=self.env, cwd=ROOT)
-        deadline = time.monotonic() + 30
+        if not self._came_up(START_S):
+            self.stop()
+            raise RuntimeError(f"the server did not start within {START_S} s")
+
+    def _came_up(self, seconds: float) -> bool:
+        """Whether the index page answered 200 within `seconds`; False as soon as the process
+        exits. A loaded machine's first page can take seconds: each probe waits for it
+        (PROBE_S) rather than giving up and asking again."""
+        assert self.process is not None
+        deadline = time.monotonic() + seconds
         while time.monotonic() < deadline:
             try:
-                if httpx.get(self.url + "/", timeout=1).status_code == 200:
-                    return
+                if httpx.get(self.url + "/", timeout=PROBE_S).status_code == 200:
+                    return True
             except httpx.HTTPError:
-                time.sleep(0.2)
-        raise RuntimeError("the server did not start within 30 s")
+                if self.process.poll() is not None:
+                    return False
+                time.sleep(0.1)
+        return False
 
     def stop(self) -> None:
         if self.process:
             self.process.terminate()
-            self.process.wait(timeout=10)
+            try:
+                self.process.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                self.process.kill()
+                self.process.wait(timeout=10)
 
     def cli(self, *args: str) -> subprocess.CompletedProcess:
         return subprocess.run(
@@ -139,18 +156,12 @@ class LoggedServer(LiveServer):
             self.process = subprocess.Popen(
                 command, env=self.env, cwd=ROOT, stdout=out, stderr=subprocess.STDOUT
             )
-        deadline = time.monotonic() + 60  # several workers start one after another
-        while time.monotonic() < deadline:
-            try:
-                if httpx.get(self.url + "/", timeout=1).status_code == 200:
-                    return
-            except httpx.HTTPError:
-                if self.process.poll() is not None:
-                    break  # it exited: say why below
-                time.sleep(0.1)
+        if self._came_up(2 * START_S):  # several workers start one after another
+            return
         self.stop()
         raise RuntimeError(
-            "the server did not start within 60 s:\n" + self.log.read_text(errors="replace")[-3000:]
+            f"the server did not start within {2 * START_S} s:\n"
+            + self.log.read_text(errors="replace")[-3000:]
         )
 
     def stop(self) -> str:  # type: ignore[override]  # and says what it wrote
