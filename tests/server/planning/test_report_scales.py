@@ -8,11 +8,10 @@ import os
 import re
 import subprocess
 import sys
-import uuid
 
 import pytest
 from helpers.paths import DESIGNS, ROOT
-from helpers.taking_part import app_client
+from helpers.taking_part import app_client, take_part
 from perceptlab.server.design.loading import load_design
 from perceptlab.server.planning.reports import scale_range
 
@@ -36,21 +35,7 @@ def test_the_range_is_the_scale_the_dv_is_rated_on():
 def test_analyze_html_draws_on_the_scales_range(sqlite_url, experiments_dir):
     with app_client(sqlite_url, experiments_dir) as client:
         for person in range(4):
-            state = client.post(
-                "/api/e/demo/participants", json={"client_id": uuid.uuid4().hex}
-            ).json()
-            for trial in state["trials"]:
-                body = {
-                    "trial_index": trial["index"],
-                    "value": 1 + (trial["index"] + person) % 7,
-                    "rt_ms": 600,
-                    "plays": 1,
-                    "idempotency_key": uuid.uuid4().hex,
-                    "rating_enabled_at": "2026-12-14T10:00:01.000Z",
-                }
-                reply = client.post(f"/api/participants/{state['token']}/responses", json=body)
-                assert reply.is_success, reply.text
-            assert client.post(f"/api/participants/{state['token']}/complete").is_success
+            take_part(client, "demo", offset=person)
     env = {
         **os.environ,
         "DATABASE_URL": sqlite_url,
