@@ -204,7 +204,7 @@ LOWER_SLIDE_DEG = 10.0  # its turn towards the nose at dx = 1
 def hm08_lids(mesh: Mesh, vertices: np.ndarray, blink: float, dy: float, dx: float) -> None:
     """The hm08 lids: each upper lid's skin turned about its eye's centre by
     ``blink · close_deg · weight``, the lower lid's raised by ``dy`` and slid by ``dx``."""
-    from perceptlab.stimuli.mesh.hm08.head import rot_x, rot_y
+    from perceptlab.stimuli.mesh.hm08.lids import rot_x, rot_y
 
     assert mesh.weights is not None
     rest = mesh.vertices

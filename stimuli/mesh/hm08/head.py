@@ -31,10 +31,6 @@ from perceptlab.stimuli.mesh.hm08 import (
 )
 from perceptlab.stimuli.mesh.hm08.hair import curtain, scalp
 from perceptlab.stimuli.mesh.hm08.lids import closing_angles, eyes_of, lash_line, lid_weights
-
-# The rig turns the lids with these, and imports them from here (perceptlab.stimuli.mesh.rig).
-from perceptlab.stimuli.mesh.hm08.lids import rot_x as rot_x
-from perceptlab.stimuli.mesh.hm08.lids import rot_y as rot_y
 from perceptlab.stimuli.mesh.hm08.mouth import find_mouth, nearest, teeth
 from perceptlab.stimuli.mesh.hm08.shape import shaped
 
