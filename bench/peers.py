@@ -47,6 +47,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent / "peers"))
 
 from harness import ServerProcess, cpu_of, design_folder, free_port  # noqa: E402
 from protocols import USER_AGENT, Gate, Tally, otree, perceptlab, psiturk  # noqa: E402
+from wire import Client, Pool  # noqa: E402
 from sqlalchemy import create_engine, text  # noqa: E402
 from tables import report  # noqa: E402
 
@@ -219,16 +220,23 @@ class Peer:
 
 
 async def participants(
-    peer: Peer, gate: Gate, transport: httpx.AsyncHTTPTransport, errors: list[str]
+    peer: Peer, gate: Gate, transport: httpx.AsyncHTTPTransport | Pool, errors: list[str]
 ) -> None:
     """One place in flight: a participant after another, each through its platform's protocol,
     until cancelled or an error (which fails the run)."""
     while not errors:
         # A participant's own client (its cookies: oTree's join link remembers a browser), over
         # the connections all of them share.
-        client = httpx.AsyncClient(
-            transport=transport, base_url=peer.url, timeout=120, headers={"User-Agent": USER_AGENT}
-        )
+        client: httpx.AsyncClient | Client
+        if isinstance(transport, Pool):
+            client = Client(transport, peer.url, headers={"user-agent": USER_AGENT})
+        else:
+            client = httpx.AsyncClient(
+                transport=transport,
+                base_url=peer.url,
+                timeout=120,
+                headers={"User-Agent": USER_AGENT},
+            )
         try:
             if peer.platform == "otree":
                 await otree(client, gate, lambda: peer.join_codes[-1], socket=peer.sockets)
@@ -283,7 +291,12 @@ async def measure(peers: dict[str, Peer], args: argparse.Namespace) -> dict:
         limits = httpx.Limits(
             max_connections=concurrency, max_keepalive_connections=concurrency, keepalive_expiry=1.0
         )
-        transports = {name: httpx.AsyncHTTPTransport(limits=limits) for name in peers}
+        transports: dict[str, httpx.AsyncHTTPTransport | Pool] = {
+            name: Pool("127.0.0.1", int(peer.url.rsplit(":", 1)[1]), concurrency)
+            if args.client == "wire"
+            else httpx.AsyncHTTPTransport(limits=limits)
+            for name, peer in peers.items()
+        }
         gates = {name: Gate() for name in peers}
         errors: dict[str, list[str]] = {name: [] for name in peers}
         tasks = [
@@ -327,6 +340,13 @@ def main() -> int:
     parser.add_argument("--concurrency", default="10,50", help="participants in flight")
     parser.add_argument("--only", default=",".join(PLATFORMS), help="platforms to run")
     parser.add_argument("--json", type=Path, help="write every figure to this file too")
+    parser.add_argument(
+        "--client",
+        choices=("wire", "httpx"),
+        default="wire",
+        help="the participants' HTTP client: bench/peers/wire.py (default), or httpx's (several "
+        "times the client CPU per request, taken from the servers' two cores)",
+    )
     parser.add_argument(
         "--otree-without-socket",
         action="store_true",
