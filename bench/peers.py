@@ -14,7 +14,8 @@ rounds with one IntegerField). Each platform gets a new database on PostgreSQL a
 with one worker, psiTurk's gunicorn with one (gevent) worker, `otree prodserver` (one uvicorn
 process, plus the timeout worker it starts beside it, counted with it).
 
-The client is one asyncio httpx client in this process: C participants in flight per platform,
+The client is one asyncio client in this process (bench/peers/wire.py, a lean HTTP/1.1 client;
+`--client httpx` for httpx's): C participants in flight per platform,
 each doing its platform's real participant protocol (bench/peers/protocols.py) from its start
 through 48 trials with no think time, a new participant taking the place of each one that
 finishes. The platforms take turns in rounds of `--seconds` (the order rotating), so each sees
@@ -105,7 +106,7 @@ class Peer:
         self.server: ServerProcess | None = None
         self.join_codes: list[str] = []
         self.sockets = True  # oTree's pages open their websocket
-        self.events = True  # perceptlab's page sends a `played` event per trial
+        self.events = True  # perceptlab's page sends a `played` event per trial, with the answer
 
     def create_database(self) -> None:
         with create_engine(ADMIN, isolation_level="AUTOCOMMIT").connect() as connection:
@@ -355,7 +356,7 @@ def main() -> int:
     parser.add_argument(
         "--perceptlab-without-events",
         action="store_true",
-        help="leave out the `played` event perceptlab's page sends before each answer",
+        help="leave out the `played` event perceptlab's page sends with each answer",
     )
     args = parser.parse_args()
     args.concurrency = [int(c) for c in args.concurrency.split(",")]

@@ -156,17 +156,35 @@ class ParticipantPublic(BaseModel):
     due_plays: int = 0
 
 
+class EventCreate(Input):
+    kind: str = Field(min_length=1, max_length=64, pattern=r"^[a-z][a-z0-9_-]*$")
+    trial_index: int | None = Field(None, ge=0, le=100_000)
+    detail: Annotated[dict[str, Any], Storable] = Field(default_factory=dict)
+    client_time: ClientTime = None
+
+    @field_validator("detail")
+    @classmethod
+    def _small(cls, detail: dict[str, Any]) -> dict[str, Any]:
+        if len(str(detail)) > 2000:
+            raise ValueError("detail is longer than 2000 characters")
+        return detail
+
+
 class ResponseCreate(Input):
     """One rating as the page sends it.
 
-    Every field after `idempotency_key` is *recorded*: stored in the `responses` table and
-    exported, in this order, under these names (`value` is exported as `response`); their
-    descriptions are the export's column documentation. A new recorded field is declared here,
-    in the table (`models.Response`) and in a migration; the save and the export follow.
+    Every field after `events` is *recorded*: stored in the `responses` table and exported,
+    in this order, under these names (`value` is exported as `response`); their descriptions
+    are the export's column documentation. A new recorded field is declared here, in the table
+    (`models.Response`) and in a migration; the save and the export follow.
     """
 
     trial_index: int = Field(ge=0, le=100_000)
     idempotency_key: str = Field(min_length=8, max_length=64, pattern=r"^[A-Za-z0-9_-]+$")
+    # The page's events of this trial that waited for its answer (its `played` event): stored
+    # with the answer, in its transaction, so a trial costs one request (an answer sent again
+    # stores them no second time).
+    events: list[EventCreate] = Field(default_factory=list, max_length=8)
     # Strict: "7", " 5 " and true are not ratings. An int stays an int, so a Likert answer
     # can be told from 5.5.
     value: StrictInt | StrictFloat = Field(
@@ -207,9 +225,9 @@ class ResponseCreate(Input):
     responded_at: ClientTime = Field(None, description="the answer was given (browser clock, UTC)")
 
 
-ROUTING = ("trial_index", "idempotency_key")
+CARRIED = ("trial_index", "idempotency_key", "events")  # what a save carries but does not record
 RECORDED: tuple[str, ...] = tuple(
-    name for name in ResponseCreate.model_fields if name not in ROUTING
+    name for name in ResponseCreate.model_fields if name not in CARRIED
 )
 """The response fields stored and exported, in order (see :class:`ResponseCreate`)."""
 
@@ -220,20 +238,6 @@ class ResponsePublic(BaseModel):
     received_at: datetime
     duplicate: bool = False
     next_index: int | None
-
-
-class EventCreate(Input):
-    kind: str = Field(min_length=1, max_length=64, pattern=r"^[a-z][a-z0-9_-]*$")
-    trial_index: int | None = Field(None, ge=0, le=100_000)
-    detail: Annotated[dict[str, Any], Storable] = Field(default_factory=dict)
-    client_time: ClientTime = None
-
-    @field_validator("detail")
-    @classmethod
-    def _small(cls, detail: dict[str, Any]) -> dict[str, Any]:
-        if len(str(detail)) > 2000:
-            raise ValueError("detail is longer than 2000 characters")
-        return detail
 
 
 class CompletionPublic(BaseModel):

@@ -9,9 +9,9 @@ trials the server acknowledged as stored. A trial's latency is the time of the r
 page sends for it, one after another, as a browser would.
 
 - perceptlab (web/static): the page (/e/{slug}), the start (POST /api/e/{slug}/participants)
-  and the page's first heartbeat; per trial, the `played` event the clip's end sends and the
-  answer (the outbox sends them in this order, one at a time; `events=False` leaves the event
-  out); the completion after the last.
+  and the page's first heartbeat; per trial, the answer carrying the `played` event of the
+  clip's end (the outbox holds the event for the answer: one request; `events=False` leaves the
+  event out); the completion after the last.
 - psiTurk 3.3.1 (psiturk.js, psiturk/experiment.py): the ad, the consent, /exp (which creates the
   participant), the task data's fetch (GET /sync/<uniqueid>), startTask's save and /inexp; per
   trial `recordTrialData` then `saveData`, i.e. a PUT of the whole task data (every trial so
@@ -125,9 +125,7 @@ async def perceptlab(client: httpx.AsyncClient, gate: Gate, events: bool = True)
         async with gate as tally:
             started = time.perf_counter()
             if events:
-                event["client_time"] = _now()
-                reply = await client.post(f"/api/participants/{token}/events", json=event)
-                _check(reply, "event")
+                answer["events"] = [event | {"client_time": _now()}]
             answer |= {"shown_at": _now(), "rating_enabled_at": _now(), "responded_at": _now()}
             reply = await client.post(f"/api/participants/{token}/responses", json=answer)
             if _check(reply, "answer").json().get("duplicate"):

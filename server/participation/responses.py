@@ -7,6 +7,7 @@ the stored one instead of a second row, so a client may retry until it sees an a
 from __future__ import annotations
 
 from collections.abc import Callable
+from datetime import datetime
 from functools import cache
 
 from perceptlab.server.design.schema import Design, LikertScale, SliderScale
@@ -73,8 +74,7 @@ def save_response(
                 idempotency_key=sent.idempotency_key,
                 received_at=received_at,
             )
-            statement = _insert_if_due(connection.dialect.name)
-            if connection.execute(statement, params).first() is not None:
+            if _store_if_due(connection, params, sent.events):
                 return ResponsePublic(
                     trial_index=sent.trial_index,
                     value=sent.value,
@@ -84,6 +84,40 @@ def save_response(
                 )
     with Session(connection, expire_on_commit=False) as session:  # only off the fast path
         return _save_checked(session, token, design_of, sent, clips)
+
+
+def _store_if_due(connection: Connection, params: dict, events: list[EventCreate]) -> bool:
+    """Run the one-statement insert on `connection` (in autocommit); with the answer's events,
+    in one transaction with them. True if the answer was stored."""
+    statement = _insert_if_due(connection.dialect.name)
+    if not events:
+        return connection.execute(statement, params).first() is not None
+    connection.execution_options(isolation_level=connection.default_isolation_level)
+    with connection.begin():
+        stored = connection.execute(statement, params).first()
+        if stored is None:
+            return False
+        rows = _event_rows(stored.participant_id, events, params["received_at"])
+        connection.execute(_EVENTS, rows)
+    return True
+
+
+_EVENTS = insert(Event.__table__)
+
+
+def _event_rows(participant_id: int, events: list[EventCreate], received_at: datetime) -> list:
+    """The rows of the events an answer carries."""
+    return [
+        {
+            "participant_id": participant_id,
+            "trial_index": event.trial_index,
+            "kind": event.kind,
+            "detail": event.detail,
+            "client_time": event.client_time,
+            "received_at": received_at,
+        }
+        for event in events
+    ]
 
 
 @cache
@@ -116,7 +150,7 @@ def _insert_if_due(dialect: str) -> Insert:
         insert(Response)
         .from_select(names, values)
         .on_conflict_do_nothing(index_elements=["trial_id"])
-        .returning(Response.id)
+        .returning(Response.id, Response.participant_id)
     )
 
 
@@ -178,6 +212,8 @@ def _save_checked(
         return _save_adaptive(session, token, participant, design, sent, row, clips, played)
     try:  # a Core insert: no unit of work and no RETURNING, the row is all known here
         session.execute(insert(Response).values(**row))
+        if sent.events:
+            session.execute(_EVENTS, _event_rows(participant.id, sent.events, row["received_at"]))
         session.commit()
     except IntegrityError:  # a concurrent retry of the same trial won: answer with its row
         return _concurrent_repeat(session, participant, sent, trial_id)
@@ -220,6 +256,8 @@ def _save_adaptive(
     try:  # on the session's connection, in its transaction (not an ORM bulk insert)
         if session.connection().execute(statement, params).first() is None:
             return _concurrent_repeat(session, participant, sent, row["trial_id"])
+        if sent.events:
+            session.execute(_EVENTS, _event_rows(participant.id, sent.events, row["received_at"]))
         if played:  # the answered trial's clips count in the session's minimum playing time
             session.execute(
                 update(Participant)

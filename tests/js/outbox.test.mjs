@@ -151,3 +151,55 @@ test("stopped, it sends and stores nothing more", async () => {
   assert.equal(server.requests.length, 1);
   assert.equal(JSON.parse(storage.getItem(KEY)).length, 1);
 });
+
+// A trial's `played` event held for its answer (one request per trial, timeline.js).
+const played = (index) => ({ kind: "played", detail: { plays: 1 }, trial_index: index });
+const HOLD = { holdMs: 5000 };
+
+test("a held event rides on its trial's answer: one request, stored once", async () => {
+  const { outbox, server, storage } = outboxOn(() => ({ status: 200, json: {} }));
+  outbox.push("event", "/api/participants/tok/events", played(0), HOLD);
+  await elapse(mock, 1000);
+  assert.equal(server.requests.length, 0, "held: nothing sent yet");
+  assert.equal(outbox.size, 1, "the held event counts as waiting");
+  assert.equal(JSON.parse(storage.getItem(KEY)).length, 1, "and waits in storage");
+  outbox.push("response", "/api/participants/tok/responses", answer(0));
+  await outbox.flush();
+  assert.deepEqual(
+    server.requests.map((r) => [r.url, r.body]),
+    [["/api/participants/tok/responses", { ...answer(0), events: [played(0)] }]],
+  );
+  assert.equal(outbox.size, 0);
+});
+
+test("a held event with no answer within its hold is sent alone", async () => {
+  const { outbox, server } = outboxOn(() => ({ status: 204 }));
+  outbox.push("event", "/api/participants/tok/events", played(0), HOLD);
+  await elapse(mock, 4900);
+  assert.equal(server.requests.length, 0);
+  await elapse(mock, 200);
+  assert.deepEqual(server.requests.map((r) => r.body), [played(0)]);
+  outbox.push("response", "/api/participants/tok/responses", answer(0));
+  await outbox.flush();
+  assert.deepEqual(server.requests[1].body, answer(0), "sent already: not carried again");
+});
+
+test("another trial's answer releases a held event, sent first; release() sends at once", async () => {
+  const { outbox, server } = outboxOn(() => ({ status: 200, json: {} }));
+  outbox.push("event", "/api/participants/tok/events", played(3), HOLD);
+  outbox.push("response", "/api/participants/tok/responses", answer(4));
+  await outbox.flush();
+  assert.deepEqual(server.requests.map((r) => r.body), [played(3), answer(4)]);
+  outbox.push("event", "/api/participants/tok/events", played(5), HOLD);
+  await outbox.release(); // resolves once sent, not 5 s later
+  assert.deepEqual(server.requests[2].body, played(5));
+});
+
+test("a reloaded page sends the held events the last one left at once", async () => {
+  const first = outboxOn(() => ({ status: 200 }));
+  first.outbox.push("event", "/api/participants/tok/events", played(1), HOLD);
+  first.outbox.stop(); // the page is gone; its storage stays
+  const { outbox, server } = outboxOn(() => ({ status: 204 }), first.storage);
+  await outbox.flush();
+  assert.deepEqual(server.requests.map((r) => r.body), [played(1)]);
+});

@@ -169,10 +169,12 @@ test("the withdraw dialog closed by Escape runs the trial again without its play
   plugin.runs[1].answer(4);
   await idle();
   assert.equal(plugin.runs[2].params.played, null, "the next trial has not played");
-  const played = sent(server, "/events").filter((request) => request.body.kind === "played");
+  // Told once: carried by the trial's answer (outbox.js), not sent alone.
+  assert.deepEqual(sent(server, "/events").filter((request) => request.body.kind === "played"), []);
+  const carried = sent(server, "/responses").flatMap((request) => request.body.events ?? []);
   assert.deepEqual(
-    played.map((request) => [request.body.trial_index, request.body.detail]),
-    [[0, { plays: 1 }]],
+    carried.map((event) => [event.kind, event.trial_index, event.detail]),
+    [["played", 0, { plays: 1 }]],
   );
 });
 

@@ -102,7 +102,8 @@ export class Session {
     this.screens.status(stuck ? t("status.kept") : "");
   }
 
-  recordEvent(kind, detail = {}, trialIndex = this.trial?.index ?? null) {
+  // `holdMs`: the event may wait that long for its trial's answer to carry it (outbox.js).
+  recordEvent(kind, detail = {}, trialIndex = this.trial?.index ?? null, holdMs = 0) {
     if (!this.state || this.stopped) return;
     const body = {
       kind,
@@ -110,7 +111,7 @@ export class Session {
       trial_index: trialIndex,
       client_time: new Date().toISOString(),
     };
-    this.outbox.push("event", `/api/participants/${this.state.token}/events`, body);
+    this.outbox.push("event", `/api/participants/${this.state.token}/events`, body, { holdMs });
   }
 
   // The first trial still to do: what the server has, plus what waits in the outbox.

@@ -57,10 +57,14 @@ function playedOf(session, index) {
   return playedBefore(loadPlayed(session.store, state.token), index, serverPlays);
 }
 
-// A completed play: kept in this browser, and told to the server.
+// How long a trial's `played` event waits for the trial's answer to carry it to the server.
+export const PLAYED_HOLD_MS = 5000;
+
+// A completed play: kept in this browser, and told to the server (with the answer, if it comes
+// within PLAYED_HOLD_MS: one request per trial).
 function onPlayed(session, record) {
   keepPlayed(session.store, session.state.token, record);
-  session.recordEvent("played", { plays: record.plays }, record.trial_index);
+  session.recordEvent("played", { plays: record.plays }, record.trial_index, PLAYED_HOLD_MS);
 }
 
 // Run trial `index` (saying `notice` until it is answered), and go on from its answer.
@@ -157,7 +161,7 @@ export async function finish(session) {
   session.screens.show("end");
   $("sending").hidden = false;
   $("completion").hidden = true;
-  await session.outbox.flush();
+  await session.outbox.release();
   if (session.stopped || session.outbox.refused) return; // answerRefused() has taken over
   let done;
   try {

@@ -7,9 +7,17 @@
 // keeps it and tells the page (`onRefused`), which decides what becomes of it and of the answers
 // after it (`setAside` keeps them apart, unsent, and lets the queue go on). A refused event is
 // only logged: events never change the course of the session.
+//
+// An event may be held (`push(..., { holdMs })`: the trial's `played` event) for its trial's
+// answer to carry it (`events` in the answer's body): one request per trial instead of two. It
+// waits in storage like every item, so a reload loses nothing: the next page sends it at once,
+// as it does when no answer has come within `holdMs`, or when an answer of another trial comes.
 
 import { JSON_HEADERS, refusalMessage, request } from "./api.js";
 import { Backoff, isTransient, retryWait } from "./retry.js";
+
+// At most this many held events ride on one answer (the server's limit); more go alone.
+export const CARRIED_MAX = 8;
 
 export class Outbox {
   // `storage` keeps the queue (localStorage, storage.js); `fetch` sends it.
@@ -20,6 +28,7 @@ export class Outbox {
     this.onChange = onChange;
     this.onRefused = onRefused;
     this.items = JSON.parse(storage.getItem(key) || "[]");
+    for (const item of this.items) delete item.heldUntil; // the page that held them is gone
     this.flushing = null;
     this.wake = null;
     this.failures = 0; // attempts in a row that did not reach the server or were not stored
@@ -37,11 +46,24 @@ export class Outbox {
     return responses.length ? responses[responses.length - 1].body.trial_index : null;
   }
 
-  push(kind, url, body) {
+  push(kind, url, body, { holdMs = 0 } = {}) {
     if (this.stopped) return Promise.resolve();
-    this.items.push({ kind, url, body });
+    const item = { kind, url, body: kind === "response" ? this.carrying(body) : body };
+    if (holdMs > 0) item.heldUntil = Date.now() + holdMs;
+    this.items.push(item);
     this.save();
     return this.flush();
+  }
+
+  // An answer's body with the held events of its trial in it, taken out of the queue; any other
+  // held event is released (sent alone, ahead of the answer, as it was queued).
+  carrying(body) {
+    const held = this.items.filter((item) => item.heldUntil !== undefined);
+    const own = held.filter((item) => item.body.trial_index === body.trial_index);
+    for (const item of held) delete item.heldUntil;
+    if (!own.length || own.length > CARRIED_MAX) return body;
+    this.items = this.items.filter((item) => !own.includes(item));
+    return { ...body, events: own.map((item) => item.body) };
   }
 
   save() {
@@ -53,6 +75,13 @@ export class Outbox {
   changed() {
     const { failures, waiting, refused } = this;
     this.onChange({ size: this.items.length, failures, waiting, refused });
+  }
+
+  // Send what waits, the held events too, without waiting for answers to carry them: before
+  // the session ends (withdrawal, completion) or waits for the server.
+  release() {
+    for (const item of this.items) delete item.heldUntil;
+    return this.flush();
   }
 
   // Send what waits. While a retry is waiting out our own backoff, a flush (the browser is back
@@ -75,6 +104,14 @@ export class Outbox {
     const backoff = new Backoff();
     while (this.items.length && !this.stopped && !this.refused) {
       const item = this.items[0];
+      if (item.heldUntil !== undefined) {
+        // Woken by a push (its answer may have taken it along) or a flush: look again.
+        const wait = item.heldUntil - Date.now();
+        const woken = wait > 0 && (await this.sleep(wait, true));
+        if (!woken) delete item.heldUntil; // its time is up: sent alone
+        if (this.stopped) return;
+        continue;
+      }
       const outcome = await send(this.fetch, item);
       if (this.stopped) return;
       if (outcome.wait !== undefined) {

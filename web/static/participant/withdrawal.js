@@ -54,7 +54,7 @@ export async function confirmWithdraw(session) {
     session.storage.removeItem(session.store.key(`outbox.${token}`));
     session.storage.removeItem(session.store.key(`outbox.${token}.refused`));
   } else {
-    await session.outbox.flush(); // the answers given so far are kept: send them first
+    await session.outbox.release(); // the answers given so far are kept: send them first
     session.outbox.stop();
   }
   let done;

@@ -9,7 +9,7 @@
 export async function settled(session, read) {
   session.settling = true;
   try {
-    await session.outbox.flush();
+    await session.outbox.release();
     if (session.stopped || session.outbox.refused) return null;
     return await read(`/api/participants/${session.state.token}`);
   } finally {
