@@ -27,7 +27,17 @@ from perceptlab.server.schemas import (
 )
 from perceptlab.server.store.models import Event, Participant, Response, Trial, utcnow
 from perceptlab.server.trust.quality import withheld
-from sqlalchemy import Connection, Insert, ScalarSelect, bindparam, func, insert, select, update
+from sqlalchemy import (
+    Connection,
+    Insert,
+    ScalarSelect,
+    bindparam,
+    func,
+    insert,
+    select,
+    union_all,
+    update,
+)
 from sqlalchemy.dialects import postgresql, sqlite
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session, aliased
@@ -92,6 +102,10 @@ def _store_if_due(connection: Connection, params: dict, events: list[EventCreate
     statement = _insert_if_due(connection.dialect.name)
     if not events:
         return connection.execute(statement, params).first() is not None
+    if connection.dialect.name == "postgresql":  # still one statement, one round trip
+        for number, event in enumerate(events):
+            params |= {f"{name}_{number}": getattr(event, name) for name in _EVENT_FIELDS}
+        return connection.execute(_insert_with_events(len(events)), params).first() is not None
     connection.execution_options(isolation_level=connection.default_isolation_level)
     with connection.begin():
         stored = connection.execute(statement, params).first()
@@ -103,6 +117,30 @@ def _store_if_due(connection: Connection, params: dict, events: list[EventCreate
 
 
 _EVENTS = insert(Event.__table__)
+_EVENT_FIELDS = ("trial_index", "kind", "detail", "client_time")
+
+
+@cache
+def _insert_with_events(count: int) -> Insert:
+    """PostgreSQL: the one-statement insert (`_insert_if_due`) and `count` events in one
+    statement, the insert a data-modifying CTE whose RETURNING feeds the events' insert: the
+    events are stored only if the answer is, and a row comes back only then."""
+    stored = _insert_if_due("postgresql").cte("stored")
+    columns = Event.__table__.c
+    rows = [
+        select(
+            stored.c.participant_id,
+            *(
+                bindparam(f"{name}_{number}", type_=columns[name].type)
+                for name in _EVENT_FIELDS
+            ),
+            bindparam("received_at", type_=columns.received_at.type),
+        )
+        for number in range(count)
+    ]
+    source = rows[0] if count == 1 else union_all(*rows)
+    names = ["participant_id", *_EVENT_FIELDS, "received_at"]
+    return postgresql.insert(Event).from_select(names, source).returning(Event.id)
 
 
 def _event_rows(participant_id: int, events: list[EventCreate], received_at: datetime) -> list:

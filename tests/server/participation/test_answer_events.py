@@ -57,15 +57,18 @@ def stored_events(client, token: str) -> list[tuple[int | None, str, dict]]:
 def test_an_answers_events_are_stored_with_it_once(client, headers):
     state = start(client)
     token = state["token"]
+    # Trial 2's answer carries two events (PostgreSQL's one statement has a row per event).
+    carried = {index: [played(index)] for index in range(4)} | {2: [played(2), played(2, 2)]}
     for index in range(4):  # the first by the checked path, the next by the one statement
         key = uuid.uuid4().hex
-        reply = post(client, token, answer(index, key), headers)
+        reply = post(client, token, answer(index, key, events=carried[index]), headers)
         assert reply.status_code == 200, reply.text
         assert reply.json()["duplicate"] is False
         repeat = post(client, token, answer(index, key), headers)  # a lost reply, sent again
         assert repeat.json()["duplicate"] is True
     events = stored_events(client, token)
-    assert events == [(index, "played", {"plays": 1}) for index in range(4)]
+    expected = [(e["trial_index"], "played", e["detail"]) for i in range(4) for e in carried[i]]
+    assert events == expected
 
 
 @pytest.mark.parametrize("headers", [PLAIN, HANDED_ON], ids=["save-route", "fastapi-route"])
