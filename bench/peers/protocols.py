@@ -8,8 +8,8 @@ counts into the round it ran in: the latency (ms) of the start and of every tria
 trials the server acknowledged as stored. A trial's latency is the time of the requests its
 page sends for it, one after another, as a browser would.
 
-- perceptlab (web/static): the page (/e/{slug}), the start (POST /api/e/{slug}/participants)
-  and the page's first heartbeat; per trial, the answer carrying the `played` event of the
+- perceptlab (web/static): the page (/e/{slug}) and the start (POST /api/e/{slug}/participants;
+  the page's heartbeat beats first 20 s later); per trial, the answer carrying the `played` event of the
   clip's end (the outbox holds the event for the answer: one request; `events=False` leaves the
   event out); the completion after the last.
 - psiTurk 3.3.1 (psiturk.js, psiturk/experiment.py): the ad, the consent, /exp (which creates the
@@ -107,7 +107,6 @@ async def perceptlab(client: httpx.AsyncClient, gate: Gate, events: bool = True)
         reply = await client.post(f"/api/e/{SLUG}/participants", json=body)
         state = _check(reply, "start").json()
         token = state["token"]
-        _check(await client.post(f"/api/participants/{token}/heartbeat"), "heartbeat")
         tally.starts_ms.append(_since(started))
         tally.participants += 1
     for trial in sorted(state["trials"], key=lambda each: each["index"]):

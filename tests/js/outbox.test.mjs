@@ -178,7 +178,10 @@ test("a held event with no answer within its hold is sent alone", async () => {
   await elapse(mock, 4900);
   assert.equal(server.requests.length, 0);
   await elapse(mock, 200);
-  assert.deepEqual(server.requests.map((r) => r.body), [played(0)]);
+  assert.deepEqual(
+    server.requests.map((r) => r.body),
+    [played(0)],
+  );
   outbox.push("response", "/api/participants/tok/responses", answer(0));
   await outbox.flush();
   assert.deepEqual(server.requests[1].body, answer(0), "sent already: not carried again");
@@ -189,7 +192,10 @@ test("another trial's answer releases a held event, sent first; release() sends 
   outbox.push("event", "/api/participants/tok/events", played(3), HOLD);
   outbox.push("response", "/api/participants/tok/responses", answer(4));
   await outbox.flush();
-  assert.deepEqual(server.requests.map((r) => r.body), [played(3), answer(4)]);
+  assert.deepEqual(
+    server.requests.map((r) => r.body),
+    [played(3), answer(4)],
+  );
   outbox.push("event", "/api/participants/tok/events", played(5), HOLD);
   await outbox.release(); // resolves once sent, not 5 s later
   assert.deepEqual(server.requests[2].body, played(5));
@@ -201,5 +207,8 @@ test("a reloaded page sends the held events the last one left at once", async ()
   first.outbox.stop(); // the page is gone; its storage stays
   const { outbox, server } = outboxOn(() => ({ status: 204 }), first.storage);
   await outbox.flush();
-  assert.deepEqual(server.requests.map((r) => r.body), [played(1)]);
+  assert.deepEqual(
+    server.requests.map((r) => r.body),
+    [played(1)],
+  );
 });

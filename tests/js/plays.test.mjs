@@ -170,7 +170,10 @@ test("the withdraw dialog closed by Escape runs the trial again without its play
   await idle();
   assert.equal(plugin.runs[2].params.played, null, "the next trial has not played");
   // Told once: carried by the trial's answer (outbox.js), not sent alone.
-  assert.deepEqual(sent(server, "/events").filter((request) => request.body.kind === "played"), []);
+  assert.deepEqual(
+    sent(server, "/events").filter((request) => request.body.kind === "played"),
+    [],
+  );
   const carried = sent(server, "/responses").flatMap((request) => request.body.events ?? []);
   assert.deepEqual(
     carried.map((event) => [event.kind, event.trial_index, event.detail]),

@@ -47,6 +47,22 @@ test("the heartbeat sends no beat until a 429's Retry-After has passed", async (
   assert.equal(server.requests[0].url, "/api/participants/tok/heartbeat");
 });
 
+test("a session just started beats first after the interval, then every 20 s", async () => {
+  const server = fakeServer(() => ({ status: 204 }));
+  startHeartbeat(
+    "tok",
+    () => false,
+    { document: fakeDocument(), fetch: server.fetch },
+    { now: false },
+  );
+  await idle();
+  assert.equal(server.requests.length, 0, "the start told the server already");
+  await elapse(mock, INTERVAL_MS, 1000);
+  assert.equal(server.requests.length, 1);
+  await elapse(mock, INTERVAL_MS, 1000);
+  assert.equal(server.requests.length, 2);
+});
+
 test("the outbox keeps a refused event until Retry-After, then sends it and the answer after it", async () => {
   const server = fakeServer((request) =>
     request.url.endsWith("/events") && server.requests.length === 1 ? tooMany(2) : { status: 200 },

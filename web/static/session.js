@@ -63,8 +63,9 @@ export class Session {
     return clientId(this.config, this.panel, this.storage);
   }
 
-  // The session as the server has it, on the version it started on.
-  async useState(state) {
+  // The session as the server has it, on the version it started on; `started`: just started
+  // by this page (no heartbeat before the interval's first).
+  async useState(state, { started = false } = {}) {
     this.state = state;
     this.store.set(`token.${this.clientId()}`, state.token);
     if (state.version !== this.config.version) {
@@ -80,7 +81,7 @@ export class Session {
       this.position = this.nextIndex(state) ?? state.trials.length;
       claimTab(this, state.token);
       const over = () => this.stopped || ["done", "end"].includes(this.screen);
-      this.heartbeat(state.token, over, this);
+      this.heartbeat(state.token, over, this, { now: !started });
     }
     this.outbox.flush();
   }

@@ -67,7 +67,7 @@ export async function agree(session) {
         device_class: deviceClass(session.window),
       }),
     });
-    await session.useState(started);
+    await session.useState(started, { started: true });
   } catch (error) {
     button.disabled = false;
     if (error.status === 403) {

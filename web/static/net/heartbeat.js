@@ -8,7 +8,9 @@ import { retryWait } from "./retry.js";
 
 export const INTERVAL_MS = 20_000;
 
-export function startHeartbeat(token, over, { document, fetch }) {
+// `now`: beat at once too (a resumed session's page); a session just started needs no beat
+// before the interval's first, its start tells the server already.
+export function startHeartbeat(token, over, { document, fetch }, { now = true } = {}) {
   let quietUntil = 0;
   const beat = () => {
     if (document.hidden || over() || Date.now() < quietUntil) return;
@@ -21,5 +23,5 @@ export function startHeartbeat(token, over, { document, fetch }) {
   };
   const timer = setInterval(() => (over() ? clearInterval(timer) : beat()), INTERVAL_MS);
   document.addEventListener("visibilitychange", beat);
-  beat();
+  if (now) beat();
 }
