@@ -27,6 +27,7 @@ from perceptlab.server.participation.installation import keyed_hash
 from perceptlab.server.participation.recruiting import check_open
 from perceptlab.server.refusal import Refusal
 from perceptlab.server.schemas import ParticipantCreate, ParticipantPublic, TrialPublic
+from perceptlab.server.store.bulk import insert_rows
 from perceptlab.server.store.models import (
     Experiment,
     ExperimentVersion,
@@ -37,7 +38,7 @@ from perceptlab.server.store.models import (
 from perceptlab.server.trust.address_places import refuse_crowded_address
 from perceptlab.server.trust.quality import withheld
 from perceptlab.server.trust.tombstones import refuse_buried
-from sqlalchemy import func, insert, or_, select
+from sqlalchemy import func, or_, select
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
 
@@ -246,7 +247,7 @@ def _create(
             }
             for trial in planned
         ]
-        session.execute(insert(Trial.__table__), rows)
+        insert_rows(session, Trial.__table__, rows)
     start_procedures(session, participant, design, len(planned))
     return participant, planned
 
