@@ -15,7 +15,7 @@ from perceptlab.server.http.page_config import page_config
 from perceptlab.server.http.templating import person_page, templates
 from perceptlab.server.messages import Texts
 from perceptlab.server.panels.protocols import full_message, panel_name
-from perceptlab.server.participation.entry import entry_problem, recruiting_of
+from perceptlab.server.participation.entry import Entry, entry_problem, recruiting_of
 from perceptlab.server.participation.recruiting import State
 from perceptlab.server.participation.visits import ever_served, visit_state
 from perceptlab.server.refusal import Refusal
@@ -70,13 +70,31 @@ async def experiment(
             return person_page(request, "finished.html")
         if visit == "full":
             raise Refusal("closed", "slug", full_message(served.design))
-    config = page_config(served.design, served.version_number)
-    config.entry = entry_problem(served.design, await _recruiting(db, served), query)
-    # The texts are in the page itself; the embedded JSON holds the rest of the config.
-    context = {"page": config, "config": config.model_dump(mode="json", exclude={"texts"})}
-    context["panel_name"] = panel_name(served.design)
-    context["withdrawal"] = served.design.withdrawal
-    return person_page(request, "experiment.html", context)
+    entry = entry_problem(served.design, await _recruiting(db, served), query)
+    return HTMLResponse(_experiment_page(request, served, entry))
+
+
+# The pages rendered, by version and entry problem: a page is a function of them alone (the
+# templates read nothing of the request), and rendering it is most of what its request costs.
+_PAGES: dict[tuple[int, str, str | None], bytes] = {}
+_PAGES_MAX = 256  # emptied when full (a miss costs one rendering)
+
+
+def _experiment_page(request: Request, served: Served, entry: Entry | None) -> bytes:
+    key = (served.version_id, served.identity, entry.model_dump_json() if entry else None)
+    page = _PAGES.get(key)
+    if page is None:
+        config = page_config(served.design, served.version_number)
+        config.entry = entry
+        # The texts are in the page itself; the embedded JSON holds the rest of the config.
+        context = {"page": config, "config": config.model_dump(mode="json", exclude={"texts"})}
+        context["panel_name"] = panel_name(served.design)
+        context["withdrawal"] = served.design.withdrawal
+        page = bytes(person_page(request, "experiment.html", context).body)
+        if len(_PAGES) >= _PAGES_MAX:
+            _PAGES.clear()
+        _PAGES[key] = page
+    return page
 
 
 async def _recruiting(db: Database, served: Served) -> State:
