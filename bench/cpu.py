@@ -8,13 +8,14 @@ One perceptlab server (`perceptlab serve`, one uvicorn process) on loopback and 
 httpx client, as in the peers benchmark: N participants in flight at once, each starting
 (`POST /api/e/load-48/participants`), answering its 48 trials one after another with no think
 time and completing (`POST .../complete`); a participant that completes is replaced by a new
-one. Each does what the page sends (as `bench/peers/protocols.py` does): the page, the start and
-the first heartbeat (timed together as the start), then per trial the `played` event and the
-answer (timed together as the trial), and the completion; `--no-events` sends only the start,
-the answers and the completion. The run is cut into rounds of `--round-s` seconds (one
-warm-up round first, not counted); per round it counts the trials acknowledged and the server
-process's CPU (user + system, from /proc), and prints, per number in flight, the medians over
-the rounds of:
+one. Each does what the page sends (as `bench/peers/protocols.py` does): the page and the start
+(timed together as the start), then per trial the answer carrying the `played` event, and the
+completion (a `--baseline` checkout from before that gets its own page's protocol,
+`--baseline-page separate`: a heartbeat after the start, and per trial the event alone, then the
+answer); `--no-events` sends only the start, the answers and the completion. The run is cut
+into rounds of `--round-s` seconds (one warm-up round first, not counted); per round it counts
+the trials acknowledged and the server process's CPU (user + system, from /proc), and prints,
+per number in flight, the medians over the rounds of:
 
 - `server_cpu_ms_per_trial`: the server's CPU per stored trial, its share of the starts and
   completions included (issue 26's goal: at most 1.75 ms on PostgreSQL);
@@ -83,6 +84,10 @@ class Target:
     slots: list[Slot] = field(default_factory=list)
     rounds: list[tuple] = field(default_factory=list)
     acknowledged: int = 0
+    # This checkout's page: the trial's `played` event carried by its answer and no heartbeat
+    # right after the start; False: an older page's (the event alone before the answer, and a
+    # heartbeat at once), as `--baseline-page separate` serves a checkout from before that.
+    carried: bool = True
 
     def cpu(self) -> float:
         group = self.server.process.pid
@@ -103,9 +108,11 @@ async def timed(tally: list[float], request) -> httpx.Response:
     return reply
 
 
-async def start(client: httpx.AsyncClient, url: str, tally: Tally, events: bool) -> str:
-    """A new participant's token; with `events`, as the page starts: the page, the start and
-    the first heartbeat (timed together)."""
+async def start(
+    client: httpx.AsyncClient, url: str, tally: Tally, events: bool, carried: bool
+) -> str:
+    """A new participant's token; with `events`, as the page starts: the page and the start
+    (and an older page's first heartbeat), timed together."""
     began = time.perf_counter()
     if events:
         (await client.get(f"{url}/e/{SLUG}")).raise_for_status()
@@ -113,7 +120,7 @@ async def start(client: httpx.AsyncClient, url: str, tally: Tally, events: bool)
     reply = await client.post(f"{url}/api/e/{SLUG}/participants", json=sent)
     reply.raise_for_status()
     token = reply.json()["token"]
-    if events:
+    if events and not carried:
         (await client.post(f"{url}/api/participants/{token}/heartbeat")).raise_for_status()
     tally.starts.append((time.perf_counter() - began) * 1000)
     return token
@@ -127,11 +134,12 @@ async def take_part(
     url = target.server.url
     while not stop.is_set():
         if slot.token is None:
-            slot.token, slot.index = await start(client, url, tally, events), 0
+            slot.token = await start(client, url, tally, events, target.carried)
+            slot.index = 0
         elif slot.index < TRIALS:
             began, token = time.perf_counter(), slot.token
-            if events:  # the page's `played` event as the clip ends, then the answer
-                event = {"kind": "played", "detail": {"plays": 1}, "trial_index": slot.index}
+            event = {"kind": "played", "detail": {"plays": 1}, "trial_index": slot.index}
+            if events and not target.carried:  # an older page: the event alone, then the answer
                 reply = await client.post(f"{url}/api/participants/{token}/events", json=event)
                 reply.raise_for_status()
             body = {
@@ -141,6 +149,8 @@ async def take_part(
                 "plays": 1,
                 "idempotency_key": uuid.uuid4().hex,
             }
+            if events and target.carried:  # the page's event rides on the answer
+                body["events"] = [event]
             reply = await client.post(f"{url}/api/participants/{token}/responses", json=body)
             reply.raise_for_status()
             tally.trials.append((time.perf_counter() - began) * 1000)
@@ -238,6 +248,13 @@ def main() -> int:
         "--no-events", action="store_true", help="only the answers: no page, heartbeat or event"
     )
     parser.add_argument("--baseline", type=Path, help="another checkout to serve beside this one")
+    parser.add_argument(
+        "--baseline-page",
+        choices=["separate", "carried"],
+        default="separate",
+        help="the baseline's page protocol: `separate` (a checkout before the answer carried "
+        "the played event: the event alone and a heartbeat after the start) or `carried`",
+    )
     parser.add_argument("--profile", type=Path, help="write the server's cProfile stats here")
     args = parser.parse_args()
     report: dict = {"database": args.database, "load_average_before": os.getloadavg()}
@@ -258,7 +275,8 @@ def main() -> int:
             )
             server.start()
             stack.callback(server.stop)
-            targets.append(Target(name, server, url))
+            carried = name != "baseline" or args.baseline_page == "carried"
+            targets.append(Target(name, server, url, carried=carried))
         for in_flight in args.in_flight:
             asyncio.run(measure(targets, in_flight, args))
             figures = {target.name: summary(target) for target in targets}

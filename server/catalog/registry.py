@@ -41,6 +41,7 @@ class Served:
     version_number: int  # the page config names it (PageConfig.version, /api/e/{slug}/config)
     clips: VersionedClips  # the clips of every stored version of this experiment
     identity: str = ""  # the version's design text and clip digests (`pins.identity`)
+    experiment_id: int = 0  # its experiment's row (a version's never changes)
 
     @property
     def design(self) -> Design:
@@ -114,7 +115,7 @@ class Registry:
     def add(self, loaded: LoadedDesign) -> Served:
         slug = loaded.design.slug
         digests = pin(self._folder(slug, loaded.clip_dir), design_files(loaded.design))
-        version_id, number = self._record(loaded, digests)
+        version_id, number, experiment_id = self._record(loaded, digests)
         keep(self._folder(slug, loaded.clip_dir), digests)  # a rebuild leaves these bytes
         clips = VersionedClips(
             self._folder(slug, loaded.clip_dir),
@@ -127,7 +128,9 @@ class Registry:
             clips.add(design_files(design))
         for pins in self._stored_pins(slug):
             clips.pin(pins)
-        served = Served(loaded, version_id, number, clips, identity(loaded.sha256, digests))
+        served = Served(
+            loaded, version_id, number, clips, identity(loaded.sha256, digests), experiment_id
+        )
         self._served[loaded.design.slug] = served
         self._designs[version_id] = loaded.design
         return served
@@ -150,7 +153,7 @@ class Registry:
             self._designs[version_id] = Design.model_validate(version.design)
         return self._designs[version_id]
 
-    def _record(self, loaded: LoadedDesign, digests: dict[str, str]) -> tuple[int, int]:
+    def _record(self, loaded: LoadedDesign, digests: dict[str, str]) -> tuple[int, int, int]:
         for _attempt in range(3):  # another worker may record the same version at the same time
             try:
                 with self._sessions() as session, session.begin():
@@ -234,7 +237,7 @@ def _summary(path: Path, error: DesignError) -> str:
 
 def _find_or_create_version(
     session: Session, loaded: LoadedDesign, digests: dict[str, str]
-) -> tuple[int, int]:
+) -> tuple[int, int, int]:
     slug = loaded.design.slug
     experiment = session.scalar(select(Experiment).where(Experiment.slug == slug))
     if experiment is None:
@@ -271,4 +274,4 @@ def _find_or_create_version(
         )
         session.add(version)
         session.flush()
-    return version.id, version.number
+    return version.id, version.number, experiment.id

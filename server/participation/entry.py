@@ -15,7 +15,6 @@ from perceptlab.server.catalog.registry import Served
 from perceptlab.server.design.schema import Design
 from perceptlab.server.panels.protocols import panel_name, panel_params
 from perceptlab.server.participation.recruiting import State, recruiting_state
-from perceptlab.server.store.models import ExperimentVersion
 from pydantic import BaseModel, Field
 from sqlalchemy.orm import Session
 
@@ -30,8 +29,7 @@ class Entry(BaseModel):
 
 def recruiting_of(session: Session, served: Served) -> State:
     """Whether the served study takes new participants (its experiment's row)."""
-    version = session.get_one(ExperimentVersion, served.version_id)
-    return recruiting_state(session, version.experiment_id)
+    return recruiting_state(session, served.experiment_id)
 
 
 def entry_problem(design: Design, recruiting: State, query: dict[str, str]) -> Entry | None:

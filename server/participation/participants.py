@@ -103,7 +103,7 @@ def start_or_resume(
     if identity.panel_id is not None:  # stored as the panel's id is (its case)
         panel = {**panel, str(panel_params(design)[0]): identity.panel_id}
     arrival = replace(arrival, device_class=visit.device_class, panel=panel)
-    experiment_id = _experiment_id(session, served)
+    experiment_id = served.experiment_id
     existing = _find_by_client(session, [experiment_id], identity.client_id)
     if existing is not None:
         if existing.withdrawn_at is not None:
@@ -188,10 +188,6 @@ def _refuse_participants_of_excluded(session: Session, design: Design, identity:
         raise Refusal(
             "excluded", "client_id", "you took part in a related study, so you cannot take this one"
         )
-
-
-def _experiment_id(session: Session, served: Served) -> int:
-    return session.get(ExperimentVersion, served.version_id).experiment_id
 
 
 def _create(

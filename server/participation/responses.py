@@ -130,10 +130,7 @@ def _insert_with_events(count: int) -> Insert:
     rows = [
         select(
             stored.c.participant_id,
-            *(
-                bindparam(f"{name}_{number}", type_=columns[name].type)
-                for name in _EVENT_FIELDS
-            ),
+            *(bindparam(f"{name}_{number}", type_=columns[name].type) for name in _EVENT_FIELDS),
             bindparam("received_at", type_=columns.received_at.type),
         )
         for number in range(count)

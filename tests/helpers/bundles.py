@@ -161,7 +161,7 @@ def stored_study(
         digests = {stimulus.file: f"{i:032x}" for i, stimulus in enumerate(design.every_stimulus)}
         if clips is not None:
             digests = pin(ClipLibrary(clips), design_files(design))
-        version_id, _ = _find_or_create_version(session, loaded, digests)
+        version_id, _, _ = _find_or_create_version(session, loaded, digests)
         for number in range(count + len(left_out)):
             role = left_out[number - count] if number >= count else "analysed"
             started = START + timedelta(hours=number)
