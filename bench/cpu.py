@@ -180,7 +180,11 @@ async def one_round(
 
 
 async def measure(targets: list[Target], in_flight: int, args: argparse.Namespace) -> None:
-    limits = httpx.Limits(max_connections=in_flight, max_keepalive_connections=in_flight)
+    # Idle connections dropped after 1 s, before uvicorn's 5 s keep-alive timeout closes one
+    # under a request: a target's connections idle while the other's round runs.
+    limits = httpx.Limits(
+        max_connections=in_flight, max_keepalive_connections=in_flight, keepalive_expiry=1.0
+    )
     for target in targets:
         target.slots, target.rounds = [Slot() for _ in range(in_flight)], []
     async with AsyncClients(len(targets), limits) as clients:
