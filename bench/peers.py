@@ -48,9 +48,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parent / "peers"))
 
 from harness import ServerProcess, cpu_of, design_folder, free_port  # noqa: E402
 from protocols import USER_AGENT, Gate, Tally, otree, perceptlab, psiturk  # noqa: E402
-from wire import Client, Pool  # noqa: E402
 from sqlalchemy import create_engine, text  # noqa: E402
 from tables import report  # noqa: E402
+from wire import Client, Pool  # noqa: E402
 
 PLATFORMS = ("perceptlab", "psiturk", "otree")
 HERE = Path(__file__).resolve().parent / "peers"

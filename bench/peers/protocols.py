@@ -9,9 +9,9 @@ trials the server acknowledged as stored. A trial's latency is the time of the r
 page sends for it, one after another, as a browser would.
 
 - perceptlab (web/static): the page (/e/{slug}) and the start (POST /api/e/{slug}/participants;
-  the page's heartbeat beats first 20 s later); per trial, the answer carrying the `played` event of the
-  clip's end (the outbox holds the event for the answer: one request; `events=False` leaves the
-  event out); the completion after the last.
+  the page's heartbeat beats first 20 s later); per trial, the answer carrying the `played`
+  event of the clip's end (the outbox holds the event for the answer: one request;
+  `events=False` leaves the event out); the completion after the last.
 - psiTurk 3.3.1 (psiturk.js, psiturk/experiment.py): the ad, the consent, /exp (which creates the
   participant), the task data's fetch (GET /sync/<uniqueid>), startTask's save and /inexp; per
   trial `recordTrialData` then `saveData`, i.e. a PUT of the whole task data (every trial so

@@ -30,7 +30,8 @@ def insert_rows(session: Session, table: Table, rows: list[dict[str, Any]]) -> N
     names = list(rows[0])
     converters = [_converter(table.c[name].type) for name in names]
     quoted = ", ".join(f'"{name}"' for name in names)
-    raw = connection.connection.driver_connection
+    raw = connection.connection.driver_connection  # psycopg's, in the session's transaction
+    assert raw is not None, "a session's connection has its driver's"
     with raw.cursor() as cursor, cursor.copy(f"COPY {table.name} ({quoted}) FROM STDIN") as copy:
         for row in rows:
             copy.write_row(
