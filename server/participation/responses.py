@@ -7,12 +7,16 @@ the stored one instead of a second row, so a client may retry until it sees an a
 from __future__ import annotations
 
 from collections.abc import Callable
-from datetime import datetime
-from functools import cache
 
 from perceptlab.server.design.schema import Design, LikertScale, SliderScale
 from perceptlab.server.panels.protocols import completion
 from perceptlab.server.participation.adaptive import ClipService, next_trial
+from perceptlab.server.participation.answer_statement import (
+    EVENTS,
+    event_rows,
+    insert_if_due,
+    store_if_due,
+)
 from perceptlab.server.participation.completion import check_completion
 from perceptlab.server.participation.events import remember_participant
 from perceptlab.server.participation.participants import answered_indices, trial_count
@@ -29,16 +33,12 @@ from perceptlab.server.store.models import Event, Participant, Response, Trial, 
 from perceptlab.server.trust.quality import withheld
 from sqlalchemy import (
     Connection,
-    Insert,
     ScalarSelect,
-    bindparam,
     func,
     insert,
     select,
-    union_all,
     update,
 )
-from sqlalchemy.dialects import postgresql, sqlite
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session, aliased
 
@@ -84,7 +84,7 @@ def save_response(
                 idempotency_key=sent.idempotency_key,
                 received_at=received_at,
             )
-            if _store_if_due(connection, params, sent.events):
+            if store_if_due(connection, params, sent.events):
                 return ResponsePublic(
                     trial_index=sent.trial_index,
                     value=sent.value,
@@ -94,99 +94,6 @@ def save_response(
                 )
     with Session(connection, expire_on_commit=False) as session:  # only off the fast path
         return _save_checked(session, token, design_of, sent, clips)
-
-
-def _store_if_due(connection: Connection, params: dict, events: list[EventCreate]) -> bool:
-    """Run the one-statement insert on `connection` (in autocommit); with the answer's events,
-    in one transaction with them. True if the answer was stored."""
-    statement = _insert_if_due(connection.dialect.name)
-    if not events:
-        return connection.execute(statement, params).first() is not None
-    if connection.dialect.name == "postgresql":  # still one statement, one round trip
-        for number, event in enumerate(events):
-            params |= {f"{name}_{number}": getattr(event, name) for name in _EVENT_FIELDS}
-        return connection.execute(_insert_with_events(len(events)), params).first() is not None
-    connection.execution_options(isolation_level=connection.default_isolation_level)
-    with connection.begin():
-        stored = connection.execute(statement, params).first()
-        if stored is None:
-            return False
-        rows = _event_rows(stored.participant_id, events, params["received_at"])
-        connection.execute(_EVENTS, rows)
-    return True
-
-
-_EVENTS = insert(Event.__table__)
-_EVENT_FIELDS = ("trial_index", "kind", "detail", "client_time")
-
-
-@cache
-def _insert_with_events(count: int) -> Insert:
-    """PostgreSQL: the one-statement insert (`_insert_if_due`) and `count` events in one
-    statement, the insert a data-modifying CTE whose RETURNING feeds the events' insert: the
-    events are stored only if the answer is, and a row comes back only then."""
-    stored = _insert_if_due("postgresql").cte("stored")
-    columns = Event.__table__.c
-    rows = [
-        select(
-            stored.c.participant_id,
-            *(bindparam(f"{name}_{number}", type_=columns[name].type) for name in _EVENT_FIELDS),
-            bindparam("received_at", type_=columns.received_at.type),
-        )
-        for number in range(count)
-    ]
-    source = rows[0] if count == 1 else union_all(*rows)
-    names = ["participant_id", *_EVENT_FIELDS, "received_at"]
-    return postgresql.insert(Event).from_select(names, source).returning(Event.id)
-
-
-def _event_rows(participant_id: int, events: list[EventCreate], received_at: datetime) -> list:
-    """The rows of the events an answer carries."""
-    return [
-        {
-            "participant_id": participant_id,
-            "trial_index": event.trial_index,
-            "kind": event.kind,
-            "detail": event.detail,
-            "client_time": event.client_time,
-            "received_at": received_at,
-        }
-        for event in events
-    ]
-
-
-@cache
-def _insert_if_due(dialect: str) -> Insert:
-    """One statement: insert the response if the token's session is open, has this trial and
-    this trial is due (the count of answered ones equals its index), else nothing."""
-    insert = {"postgresql": postgresql.insert, "sqlite": sqlite.insert}[dialect]
-    answered = (
-        select(func.count())
-        .select_from(Response)
-        .where(Response.participant_id == Participant.id)
-        .scalar_subquery()
-    )
-    names = ["trial_id", "participant_id", "idempotency_key", *RECORDED, "received_at"]
-    values = select(
-        Trial.id,
-        Participant.id,
-        bindparam("idempotency_key"),
-        *(bindparam(name, type_=Response.__table__.c[name].type) for name in RECORDED),
-        bindparam("received_at", type_=Response.__table__.c.received_at.type),
-    ).where(
-        Participant.token == bindparam("token"),
-        Participant.completed_at.is_(None),
-        Participant.withdrawn_at.is_(None),
-        Trial.participant_id == Participant.id,
-        Trial.index == bindparam("trial_index"),
-        answered == bindparam("trial_index"),
-    )
-    return (
-        insert(Response)
-        .from_select(names, values)
-        .on_conflict_do_nothing(index_elements=["trial_id"])
-        .returning(Response.id, Response.participant_id)
-    )
 
 
 def _save_checked(
@@ -248,7 +155,7 @@ def _save_checked(
     try:  # a Core insert: no unit of work and no RETURNING, the row is all known here
         session.execute(insert(Response).values(**row))
         if sent.events:
-            session.execute(_EVENTS, _event_rows(participant.id, sent.events, row["received_at"]))
+            session.execute(EVENTS, event_rows(participant.id, sent.events, row["received_at"]))
         session.commit()
     except IntegrityError:  # a concurrent retry of the same trial won: answer with its row
         return _concurrent_repeat(session, participant, sent, trial_id)
@@ -287,12 +194,12 @@ def _save_adaptive(
     connection.execution_options(isolation_level=connection.default_isolation_level)
     params = {name: row[name] for name in (*RECORDED, "idempotency_key", "received_at")}
     params.update(token=token, trial_index=sent.trial_index)
-    statement = _insert_if_due(connection.dialect.name)
+    statement = insert_if_due(connection.dialect.name)
     try:  # on the session's connection, in its transaction (not an ORM bulk insert)
         if session.connection().execute(statement, params).first() is None:
             return _concurrent_repeat(session, participant, sent, row["trial_id"])
         if sent.events:
-            session.execute(_EVENTS, _event_rows(participant.id, sent.events, row["received_at"]))
+            session.execute(EVENTS, event_rows(participant.id, sent.events, row["received_at"]))
         if played:  # the answered trial's clips count in the session's minimum playing time
             session.execute(
                 update(Participant)

@@ -212,3 +212,18 @@ test("a reloaded page sends the held events the last one left at once", async ()
     [played(1)],
   );
 });
+
+test("more held events than an answer may carry go alone, before it", async () => {
+  const { outbox, server } = outboxOn(() => ({ status: 200, json: {} }));
+  for (let plays = 1; plays <= 9; plays += 1) {
+    outbox.push("event", "/api/participants/tok/events", { ...played(0), detail: { plays } }, HOLD);
+  }
+  outbox.push("response", "/api/participants/tok/responses", answer(0));
+  await outbox.flush();
+  assert.equal(server.requests.length, 10, "nine events, then the answer");
+  assert.deepEqual(server.requests.at(-1).body, answer(0), "carrying none");
+  assert.deepEqual(
+    server.requests.slice(0, 9).map((r) => r.body.detail.plays),
+    [1, 2, 3, 4, 5, 6, 7, 8, 9],
+  );
+});
