@@ -227,3 +227,27 @@ test("more held events than an answer may carry go alone, before it", async () =
     [1, 2, 3, 4, 5, 6, 7, 8, 9],
   );
 });
+
+test("a refused answer's carried events are sent alone before the refusal is handed over", async () => {
+  const refusal = {
+    status: 422,
+    json: { detail: [{ loc: ["value"], msg: "value must be 1 to 5" }] },
+  };
+  const { outbox, server, refusals } = outboxOn((request) =>
+    request.url.endsWith("/responses") ? refusal : { status: 204 },
+  );
+  outbox.push("event", "/api/participants/tok/events", played(1), HOLD);
+  outbox.push("response", "/api/participants/tok/responses", answer(1));
+  await outbox.flush();
+  assert.deepEqual(
+    server.requests.map((r) => [r.url, r.body]),
+    [
+      ["/api/participants/tok/responses", { ...answer(1), events: [played(1)] }],
+      ["/api/participants/tok/events", played(1)],
+      ["/api/participants/tok/responses", answer(1)],
+    ],
+  );
+  assert.equal(refusals.length, 1, "handed over once the server knows the play");
+  assert.deepEqual(refusals[0].item.body, answer(1));
+  assert.equal(outbox.size, 1, "the refused answer waits, as before");
+});

@@ -100,10 +100,12 @@ def test_a_slider_session_by_keyboard_with_replays_and_escaped_consent(page, liv
 
 
 def test_the_trial_type_declares_the_response_body_the_api_takes(page, live_server):
-    """trial.js declares the data a trial records; with the idempotency key the session adds,
-    that is the response body the API accepts, field for field."""
+    """trial.js declares the data a trial records; with the idempotency key the session adds
+    and the events the outbox lets it carry, that is the response body the API accepts, field
+    for field."""
     page.goto(f"{live_server.url}/e/demo")
     wait_screen(page, "consent")
     declared = page.evaluate("import('/static/trials/trial.js').then((trial) => trial.info)")
     assert declared["name"] == "rate-clip"
-    assert {*declared["data"], "idempotency_key"} == set(ResponseCreate.model_fields)
+    carried = {"idempotency_key", "events"}
+    assert {*declared["data"], *carried} == set(ResponseCreate.model_fields)

@@ -57,8 +57,10 @@ def test_a_fixed_pair_session_by_keyboard_exports_what_was_chosen_in_the_order_s
     wait_screen(page, "consent")
     declared = page.evaluate("import('/static/trials/choice.js').then((trial) => trial.info)")
     assert declared["name"] == "choose-clip"
-    # The rating trial's fields, except the several scales a choice has none of.
-    assert {*declared["data"], "idempotency_key", "scales"} == set(ResponseCreate.model_fields)
+    # The rating trial's fields, except the several scales a choice has none of (the key and
+    # the carried events added by the session and its outbox).
+    carried = {"idempotency_key", "events", "scales"}
+    assert {*declared["data"], *carried} == set(ResponseCreate.model_fields)
     page.keyboard.press("Enter")
     wait_screen(page, "instructions")
     keys = page.inner_html("#keys-text")

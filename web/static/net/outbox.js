@@ -127,6 +127,17 @@ export class Outbox {
       }
       this.failures = 0;
       backoff.reset();
+      if (outcome.refused && item.kind === "response" && item.body.events?.length) {
+        // The events it carried are not refused with it (a play happened): sent alone first,
+        // then the answer again without them, so the server knows the plays before the page
+        // asks it how the session stands.
+        const { events, ...body } = item.body;
+        const url = item.url.replace(/\/responses$/, "/events");
+        const alone = events.map((event) => ({ kind: "event", url, body: event }));
+        this.items.splice(0, 1, ...alone, { ...item, body });
+        this.save();
+        continue;
+      }
       if (outcome.refused && item.kind === "response") {
         this.refused = { item, status: outcome.status, message: outcome.message };
         this.changed();
