@@ -130,9 +130,10 @@ class VersionedClips:
     def pinned(self) -> list[Pins]:
         return sorted(self._pins.values(), key=lambda pins: pins.number)
 
-    def name(self, file: str, version: ExperimentVersion | None = None) -> str:
+    def name(self, file: str, version: ExperimentVersion | int | None = None) -> str:
         """The published name of `file` in `version` (its pinned digest; :data:`MISSING` once no
-        folder has those bytes); without a pin, the name of the current folder's file."""
+        folder has those bytes); without a pin, the name of the current folder's file. A
+        version id (not the row) names a version this process pinned: the one it serves."""
         pins = self._pins_of(version)
         if pins is None or file not in pins.digests:
             return self.current.name(file)
@@ -165,9 +166,11 @@ class VersionedClips:
             if self.locate(_name(file, digest)) is None
         )
 
-    def _pins_of(self, version: ExperimentVersion | None) -> Pins | None:
+    def _pins_of(self, version: ExperimentVersion | int | None) -> Pins | None:
         if version is None:
             return None
+        if isinstance(version, int):
+            return self._pins.get(version)
         known = self._pins.get(version.id)
         if known is None:
             known = Pins.of(version)

@@ -300,11 +300,14 @@ def public_state(
     clip_base: str | None = None,
     resume_secret: str | None = None,
     new_trials: Sequence[PlannedTrial] | None = None,
+    served_number: int | None = None,
 ) -> ParticipantPublic:
     """What the participant's page needs to run or resume the session.
 
     `new_trials` are the trials of a participant who has just started (`start_or_resume`
-    gives them): nothing answered yet, nothing to read back from the database.
+    gives them): nothing answered yet, nothing to read back from the database. With them,
+    `served_number` is the number of the served version they started on: its row is not read
+    either (its clips are named by the pins this process keeps of it).
 
     Clips come from the app (`/e/{slug}/clips/NAME`) unless `clip_base` names another place
     (`BASE/{slug}/NAME`, as `perceptlab clips publish` writes them); NAME is the clip's content
@@ -325,12 +328,13 @@ def public_state(
     shown = {trial.index: clip_files(trial, files) for trial in trials}
     used = {file for played in shown.values() for file in played}
     # Named by the participant's own version's pins: the bytes they started with (`pins.py`).
-    names = {file: clips.name(file, participant.version) if clips else MISSING for file in used}
+    version = participant.version_id if served_number is not None else participant.version
+    names = {file: clips.name(file, version) if clips else MISSING for file in used}
     done = set(answered)
     return ParticipantPublic(
         token=participant.token,
         experiment=design.slug,
-        version=participant.version.number,
+        version=served_number if served_number is not None else participant.version.number,
         trials=[
             TrialPublic(
                 index=trial.index,

@@ -109,8 +109,16 @@ def _start(
     participant, secret, trials = start_or_resume(session, served, body, arrival, settings)
     design = registry.design_of(participant.version_id, session)
     base = settings.clip_base_url
+    new = trials is not None and participant.version_id == served.version_id
     reply = public_state(
-        session, participant, design, served.clips, base, resume_secret=secret, new_trials=trials
+        session,
+        participant,
+        design,
+        served.clips,
+        base,
+        resume_secret=secret,
+        new_trials=trials,
+        served_number=served.version_number if new else None,
     )
     return reply, design, _adaptive(session, participant, design, reply)
 
