@@ -13,7 +13,7 @@ from perceptlab.server.config import Settings
 from perceptlab.server.design.schedule import PlannedTrial, clip_files, schedule
 from perceptlab.server.design.schema import Design
 from perceptlab.server.panels.protocols import panel_params
-from perceptlab.server.panels.verification import prolific_check
+from perceptlab.server.panels.verification import ProlificCheck, prolific_check
 from perceptlab.server.participation.adaptive import start_procedures
 from perceptlab.server.participation.assignment import assign_cell, lock_experiment
 from perceptlab.server.participation.identity import (
@@ -113,11 +113,18 @@ def start_or_resume(
     if not identity.pilot:
         _refuse_participants_of_excluded(session, design, identity)
         refuse_buried(session, design.slug, identity, "client_id")
-    session.commit()  # end the read: the assignment transaction must begin with its lock
-    # Asked with no connection held (the commit gave it back): Prolific may take a moment. A
-    # bot's made-up id is on no panel: where the server allows bots it is taken as it comes.
+    # A bot's made-up id is on no panel: where the server allows bots it is taken as it comes.
     bot = visit.simulated and settings is not None and settings.allow_simulated
-    verified = bot or _verify(settings, design, identity, arrival)
+    check = None if bot else _panel_check(settings, design, identity)
+    # End the read where it matters: the panel is asked with no connection held (the commit
+    # gives it back; Prolific may take a moment), and on SQLite the assignment's transaction
+    # must begin with its lock (a read's snapshot cannot take the write lock once another
+    # writer has committed). PostgreSQL's statements each see what is committed (read
+    # committed), so there the lock follows the reads in the same transaction: two round trips
+    # fewer per start.
+    if check is not None or session.get_bind().dialect.name != "postgresql":
+        session.commit()
+    verified = bot or _verify(check, design, identity, arrival)
     cap = None if verified or identity.pilot else _address_cap(settings, arrival)
     secret = visit.resume_secret or new_secret()
     try:
@@ -133,12 +140,21 @@ def start_or_resume(
     return participant, None if visit.resume_secret else secret, stored
 
 
-def _verify(
-    settings: Settings | None, design: Design, identity: Identity, arrival: Arrival
-) -> bool:
-    """Whether the panel confirmed this new participant (a Refusal if it denies them)."""
+def _panel_check(
+    settings: Settings | None, design: Design, identity: Identity
+) -> ProlificCheck | None:
+    """The panel's check of a new participant, where there is one to ask (else None)."""
     check = prolific_check(settings) if settings is not None else None
     if check is None or design.recruitment != "prolific" or identity.panel_id is None:
+        return None
+    return check
+
+
+def _verify(
+    check: ProlificCheck | None, design: Design, identity: Identity, arrival: Arrival
+) -> bool:
+    """Whether the panel confirmed this new participant (a Refusal if it denies them)."""
+    if check is None or identity.panel_id is None:
         return False
     check.admit(design.slug, arrival.panel.get("STUDY_ID"), identity.panel_id)
     return True
