@@ -202,6 +202,3 @@ class Client:
                 headers.pop("content-type", None)
                 headers.pop("content-length", None)
         raise WireError(f"more than 10 redirects from {path}")
-
-    async def aclose(self) -> None:  # the pool's connections outlive a participant
-        return None

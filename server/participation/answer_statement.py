@@ -8,15 +8,14 @@ which says why. An adaptive answer runs it inside its own transaction (`_save_ad
 
 from __future__ import annotations
 
-from datetime import datetime
 from functools import cache
 
+from perceptlab.server.participation.events import insert_events
 from perceptlab.server.schemas import RECORDED, EventCreate
 from perceptlab.server.store.models import Event, Participant, Response, Trial
-from sqlalchemy import Connection, Insert, bindparam, func, insert, select, union_all
+from sqlalchemy import Connection, Insert, bindparam, func, select, union_all
 from sqlalchemy.dialects import postgresql, sqlite
 
-EVENTS = insert(Event.__table__)
 _EVENT_FIELDS = ("trial_index", "kind", "detail", "client_time")
 
 
@@ -35,8 +34,7 @@ def store_if_due(connection: Connection, params: dict, events: list[EventCreate]
         stored = connection.execute(statement, params).first()
         if stored is None:
             return False
-        rows = event_rows(stored.participant_id, events, params["received_at"])
-        connection.execute(EVENTS, rows)
+        insert_events(connection, stored.participant_id, events, params["received_at"])
     return True
 
 
@@ -58,21 +56,6 @@ def _insert_with_events(count: int) -> Insert:
     source = rows[0] if count == 1 else union_all(*rows)
     names = ["participant_id", *_EVENT_FIELDS, "received_at"]
     return postgresql.insert(Event).from_select(names, source).returning(Event.id)
-
-
-def event_rows(participant_id: int, events: list[EventCreate], received_at: datetime) -> list:
-    """The rows of the events an answer carries."""
-    return [
-        {
-            "participant_id": participant_id,
-            "trial_index": event.trial_index,
-            "kind": event.kind,
-            "detail": event.detail,
-            "client_time": event.client_time,
-            "received_at": received_at,
-        }
-        for event in events
-    ]
 
 
 @cache

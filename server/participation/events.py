@@ -9,15 +9,40 @@ with one INSERT while the process's lease of the token's events limit has calls 
 
 from __future__ import annotations
 
+from datetime import datetime
+
 from perceptlab.server.refusal import Refusal
 from perceptlab.server.schemas import EventCreate
 from perceptlab.server.store.models import Event, utcnow
 from sqlalchemy import Connection, insert
 from sqlalchemy.exc import IntegrityError
+from sqlalchemy.orm import Session
 
 _KNOWN_MAX = 100_000  # emptied when full (a miss costs one checked event)
 _ids: dict[str, int] = {}  # token -> participant id
 _INSERT = insert(Event.__table__)
+
+
+def event_row(participant_id: int, sent: EventCreate, received_at: datetime) -> dict:
+    """The `events` row of an event a participant sent."""
+    return {
+        "participant_id": participant_id,
+        "trial_index": sent.trial_index,
+        "kind": sent.kind,
+        "detail": sent.detail,
+        "client_time": sent.client_time,
+        "received_at": received_at,
+    }
+
+
+def insert_events(
+    connection: Connection | Session,
+    participant_id: int,
+    events: list[EventCreate],
+    received_at: datetime,
+) -> None:
+    """Store the events an answer carried, in the caller's transaction."""
+    connection.execute(_INSERT, [event_row(participant_id, sent, received_at) for sent in events])
 
 
 def remember_participant(token: str, participant_id: int) -> None:
@@ -37,16 +62,8 @@ def insert_event(
     """Store an event of a known participant in one statement (`connection` in autocommit).
     A participant erased since is refused as an unknown token is: the foreign key refuses the
     row."""
-    row = {
-        "participant_id": participant_id,
-        "trial_index": sent.trial_index,
-        "kind": sent.kind,
-        "detail": sent.detail,
-        "client_time": sent.client_time,
-        "received_at": utcnow(),
-    }
     try:
-        connection.execute(_INSERT, row)
+        connection.execute(_INSERT, event_row(participant_id, sent, utcnow()))
     except IntegrityError:
         _ids.pop(token, None)
         raise Refusal("not_found", "token", "no participant has this token") from None

@@ -11,14 +11,9 @@ from collections.abc import Callable
 from perceptlab.server.design.schema import Design, LikertScale, SliderScale
 from perceptlab.server.panels.protocols import completion
 from perceptlab.server.participation.adaptive import ClipService, next_trial
-from perceptlab.server.participation.answer_statement import (
-    EVENTS,
-    event_rows,
-    insert_if_due,
-    store_if_due,
-)
+from perceptlab.server.participation.answer_statement import insert_if_due, store_if_due
 from perceptlab.server.participation.completion import check_completion
-from perceptlab.server.participation.events import remember_participant
+from perceptlab.server.participation.events import insert_events, remember_participant
 from perceptlab.server.participation.participants import answered_indices, trial_count
 from perceptlab.server.refusal import Refusal
 from perceptlab.server.schemas import (
@@ -155,7 +150,7 @@ def _save_checked(
     try:  # a Core insert: no unit of work and no RETURNING, the row is all known here
         session.execute(insert(Response).values(**row))
         if sent.events:
-            session.execute(EVENTS, event_rows(participant.id, sent.events, row["received_at"]))
+            insert_events(session, participant.id, sent.events, row["received_at"])
         session.commit()
     except IntegrityError:  # a concurrent retry of the same trial won: answer with its row
         return _concurrent_repeat(session, participant, sent, trial_id)
@@ -199,7 +194,7 @@ def _save_adaptive(
         if session.connection().execute(statement, params).first() is None:
             return _concurrent_repeat(session, participant, sent, row["trial_id"])
         if sent.events:
-            session.execute(EVENTS, event_rows(participant.id, sent.events, row["received_at"]))
+            insert_events(session, participant.id, sent.events, row["received_at"])
         if played:  # the answered trial's clips count in the session's minimum playing time
             session.execute(
                 update(Participant)

@@ -13,6 +13,7 @@ as its clips play.
 
 from __future__ import annotations
 
+import json
 import uuid
 from datetime import timedelta
 
@@ -24,6 +25,17 @@ from perceptlab.server.store.db import make_engine, make_sessionmaker
 from perceptlab.server.store.models import Event, Participant, Response
 from sqlalchemy import create_engine, func, select, update
 from sqlalchemy.orm import Session
+
+# The two ways to the save: the plain JSON content type the save's own route takes, and one with
+# a charset it hands on to the FastAPI route (`http/save_route.py`).
+PLAIN = {"content-type": "application/json"}
+HANDED_ON = {"content-type": "application/json; charset=utf-8"}
+
+
+def post_answer(client, token: str, sent, headers: dict):
+    """POST `sent` (a body, or bytes as they are) as the answer of `token`'s participant."""
+    content = sent if isinstance(sent, bytes) else json.dumps(sent).encode()
+    return client.post(f"/api/participants/{token}/responses", content=content, headers=headers)
 
 
 def start(client, slug="demo", client_id=None, secret=None):

@@ -109,7 +109,6 @@ def _start(
     participant, secret, trials = start_or_resume(session, served, body, arrival, settings)
     design = registry.design_of(participant.version_id, session)
     base = settings.clip_base_url
-    new = trials is not None and participant.version_id == served.version_id
     reply = public_state(
         session,
         participant,
@@ -118,7 +117,8 @@ def _start(
         base,
         resume_secret=secret,
         new_trials=trials,
-        served_number=served.version_number if new else None,
+        # Trials given back: a participant just made, on the served version.
+        served_number=served.version_number if trials is not None else None,
     )
     return reply, design, _adaptive(session, participant, design, reply)
 

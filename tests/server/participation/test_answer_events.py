@@ -5,16 +5,12 @@ never for an answer that is refused. On SQLite and PostgreSQL (the `client` fixt
 
 from __future__ import annotations
 
-import json
 import uuid
 
 import pytest
-from helpers.taking_part import start
+from helpers.taking_part import HANDED_ON, PLAIN, post_answer, start
 from perceptlab.server.store.models import Event, Participant, Response
 from sqlalchemy import func, select
-
-PLAIN = {"content-type": "application/json"}  # taken by the save route
-HANDED_ON = {"content-type": "application/json; charset=utf-8"}  # answered by FastAPI's route
 
 
 def played(index: int, plays: int = 1) -> dict:
@@ -37,11 +33,6 @@ def answer(index: int, key: str | None = None, value=4, events=None) -> dict:
     }
 
 
-def post(client, token: str, sent: dict, headers: dict):
-    content = json.dumps(sent).encode()
-    return client.post(f"/api/participants/{token}/responses", content=content, headers=headers)
-
-
 def stored_events(client, token: str) -> list[tuple[int | None, str, dict]]:
     with client.app.state.db.sessions() as session:
         rows = session.execute(
@@ -61,10 +52,10 @@ def test_an_answers_events_are_stored_with_it_once(client, headers):
     carried = {index: [played(index)] for index in range(4)} | {2: [played(2), played(2, 2)]}
     for index in range(4):  # the first by the checked path, the next by the one statement
         key = uuid.uuid4().hex
-        reply = post(client, token, answer(index, key, events=carried[index]), headers)
+        reply = post_answer(client, token, answer(index, key, events=carried[index]), headers)
         assert reply.status_code == 200, reply.text
         assert reply.json()["duplicate"] is False
-        repeat = post(client, token, answer(index, key), headers)  # a lost reply, sent again
+        repeat = post_answer(client, token, answer(index, key), headers)  # a lost reply, sent again
         assert repeat.json()["duplicate"] is True
     events = stored_events(client, token)
     expected = [(e["trial_index"], "played", e["detail"]) for i in range(4) for e in carried[i]]
@@ -75,10 +66,12 @@ def test_an_answers_events_are_stored_with_it_once(client, headers):
 def test_a_refused_answer_stores_none_of_its_events(client, headers):
     state = start(client)
     token = state["token"]
-    assert post(client, token, answer(0), headers).status_code == 200  # the token is known now
-    off_scale = post(client, token, answer(1, value=9), headers)
-    not_due = post(client, token, answer(3), headers)
-    answered = post(client, token, answer(0), headers)  # another key: already answered
+    assert (
+        post_answer(client, token, answer(0), headers).status_code == 200
+    )  # the token is known now
+    off_scale = post_answer(client, token, answer(1, value=9), headers)
+    not_due = post_answer(client, token, answer(3), headers)
+    answered = post_answer(client, token, answer(0), headers)  # another key: already answered
     assert (off_scale.status_code, not_due.status_code, answered.status_code) == (422, 409, 409)
     assert stored_events(client, token) == [(0, "played", {"plays": 1})]
 
@@ -86,9 +79,9 @@ def test_a_refused_answer_stores_none_of_its_events(client, headers):
 def test_an_answer_without_events_stores_none_and_too_many_are_refused(client):
     state = start(client)
     token = state["token"]
-    assert post(client, token, answer(0, events=[]), PLAIN).status_code == 200
+    assert post_answer(client, token, answer(0, events=[]), PLAIN).status_code == 200
     many = answer(1, events=[played(1, plays) for plays in range(1, 10)])  # nine
-    refused = post(client, token, many, PLAIN)
+    refused = post_answer(client, token, many, PLAIN)
     assert refused.status_code == 422, refused.text
     assert "events" in refused.text
     with client.app.state.db.sessions() as session:
