@@ -41,10 +41,17 @@ from sqlalchemy.orm import Session
 Status = Literal["completed", "in_progress", "dropped"]
 
 
-def lock_experiment(session: Session, experiment_id: int, *, start: bool = False) -> None:
-    """Take the experiment row's write lock, held until the commit; a start bumps its counter."""
-    value = Experiment.starts + 1 if start else Experiment.starts
-    session.execute(update(Experiment).where(Experiment.id == experiment_id).values(starts=value))
+def lock_experiment(session: Session, experiment_id: int) -> None:
+    """Take the experiment row's write lock, held until the commit."""
+    session.execute(
+        update(Experiment).where(Experiment.id == experiment_id).values(starts=Experiment.starts)
+    )
+
+
+def counts_places(design: Design) -> bool:
+    """Whether a start must count the places taken (under the experiment's lock) to assign
+    its cell: several between cells to balance, or a quota to keep."""
+    return design.assignment.quota is not None or len(between_cells(design)) > 1
 
 
 def last_activity(session: Session, ids: Select | Iterable[int]) -> dict[int, datetime]:
@@ -117,7 +124,7 @@ def assign_cell(
     A pilot goes to the least-filled cell even when the study is full: it takes no place.
     """
     cells = between_cells(design)
-    if len(cells) == 1 and design.assignment.quota is None:
+    if not counts_places(design):
         return cells[0]
     taken = places(session, design, experiment_id)
     counts = [taken[cell_key(cell)] for cell in cells]

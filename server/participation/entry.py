@@ -16,6 +16,7 @@ from perceptlab.server.design.schema import Design
 from perceptlab.server.panels.protocols import panel_name, panel_params
 from perceptlab.server.participation.recruiting import State, recruiting_state
 from pydantic import BaseModel, Field
+from sqlalchemy import Connection
 from sqlalchemy.orm import Session
 
 
@@ -27,9 +28,10 @@ class Entry(BaseModel):
     param: str | None = Field(None, description="no_panel_id: the URL parameter it lacks")
 
 
-def recruiting_of(session: Session, served: Served) -> State:
-    """Whether the served study takes new participants (its experiment's row)."""
-    return recruiting_state(session, served.experiment_id)
+def recruiting_of(connection: Connection | Session, served: Served) -> State:
+    """Whether the served study takes new participants (its experiment's row; one statement,
+    on an autocommit connection no BEGIN or ROLLBACK around it)."""
+    return recruiting_state(connection, served.experiment_id)
 
 
 def entry_problem(design: Design, recruiting: State, query: dict[str, str]) -> Entry | None:

@@ -15,7 +15,11 @@ from perceptlab.server.design.schema import Design
 from perceptlab.server.panels.protocols import panel_params
 from perceptlab.server.panels.verification import ProlificCheck, prolific_check
 from perceptlab.server.participation.adaptive import start_procedures
-from perceptlab.server.participation.assignment import assign_cell, lock_experiment
+from perceptlab.server.participation.assignment import (
+    assign_cell,
+    counts_places,
+    lock_experiment,
+)
 from perceptlab.server.participation.identity import (
     Identity,
     check_resume,
@@ -24,20 +28,22 @@ from perceptlab.server.participation.identity import (
     secret_hash,
 )
 from perceptlab.server.participation.installation import keyed_hash
-from perceptlab.server.participation.recruiting import check_open
+from perceptlab.server.participation.recruiting import refuse_closed
+from perceptlab.server.participation.start_statement import insert_new, look_up
 from perceptlab.server.refusal import Refusal
 from perceptlab.server.schemas import ParticipantCreate, ParticipantPublic, TrialPublic
-from perceptlab.server.store.bulk import insert_rows
 from perceptlab.server.store.models import (
     Experiment,
     ExperimentVersion,
     Participant,
     Response,
     Trial,
+    utcnow,
 )
 from perceptlab.server.trust.address_places import refuse_crowded_address
 from perceptlab.server.trust.quality import withheld
-from perceptlab.server.trust.tombstones import refuse_buried
+from perceptlab.server.trust.tombstones import REFUSAL as BURIED
+from perceptlab.server.trust.tombstones import tombstone_key
 from sqlalchemy import func, or_, select
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
@@ -104,29 +110,35 @@ def start_or_resume(
         panel = {**panel, str(panel_params(design)[0]): identity.panel_id}
     arrival = replace(arrival, device_class=visit.device_class, panel=panel)
     experiment_id = served.experiment_id
-    existing = _find_by_client(session, [experiment_id], identity.client_id)
-    if existing is not None:
-        if existing.withdrawn_at is not None:
-            raise Refusal("excluded", "client_id", "you withdrew from this study")
-        return check_resume(existing, visit.resume_secret, design), None, None
-    check_open(session, experiment_id, pilot=identity.pilot)  # paused or closed: no new ones
+    # On PostgreSQL the read is a statement of its own (no BEGIN, no ROLLBACK), and so is the
+    # write where one statement makes the participant (`start_statement.py`).
+    postgresql = session.get_bind().dialect.name == "postgresql"
+    one_statement = postgresql and not counts_places(design) and design.adaptive is None
+    if postgresql:
+        _autocommit(session)
+    key = None if identity.pilot else tombstone_key(session, design.slug, identity.client_id)
+    found = look_up(session, experiment_id, identity.client_id, key)
+    if found.existing is not None:
+        return _resume(session, found.existing, visit, design), None, None
+    refuse_closed(found.recruiting, pilot=identity.pilot)  # paused or closed: no new ones
     if not identity.pilot:
         _refuse_participants_of_excluded(session, design, identity)
-        refuse_buried(session, design.slug, identity, "client_id")
+        if found.buried:
+            raise Refusal("excluded", "client_id", BURIED)
     # A bot's made-up id is on no panel: where the server allows bots it is taken as it comes.
     bot = visit.simulated and settings is not None and settings.allow_simulated
     check = None if bot else _panel_check(settings, design, identity)
     # End the read where it matters: the panel is asked with no connection held (the commit
-    # gives it back; Prolific may take a moment), and on SQLite the assignment's transaction
-    # must begin with its lock (a read's snapshot cannot take the write lock once another
-    # writer has committed). PostgreSQL's statements each see what is committed (read
-    # committed), so there the lock follows the reads in the same transaction: two round trips
-    # fewer per start.
-    if check is not None or session.get_bind().dialect.name != "postgresql":
+    # gives it back; Prolific may take a moment), and a write under the experiment's lock
+    # begins its transaction with the lock (on SQLite a read's snapshot cannot take the write
+    # lock once another writer has committed).
+    if check is not None or not one_statement:
         session.commit()
     verified = bot or _verify(check, design, identity, arrival)
     cap = None if verified or identity.pilot else _address_cap(settings, arrival)
     secret = visit.resume_secret or new_secret()
+    if one_statement and check is not None:
+        _autocommit(session)
     try:
         participant, planned = _create(
             session, served, experiment_id, identity, secret, arrival, cap, visit.simulated
@@ -134,10 +146,28 @@ def start_or_resume(
         session.commit()
     except IntegrityError:  # the same identity started twice at once: keep the first
         session.rollback()
-        existing = _find_by_client(session, [experiment_id], identity.client_id)
-        return check_resume(existing, visit.resume_secret, design), None, None
+        found = look_up(session, experiment_id, identity.client_id, None)
+        assert found.existing is not None, "the identity's first session is stored"
+        return _resume(session, found.existing, visit, design), None, None
     stored = planned if design.adaptive is None else None  # an adaptive one has one trial more
     return participant, None if visit.resume_secret else secret, stored
+
+
+def _autocommit(session: Session) -> None:
+    """Give `session` a connection on which each statement commits on its own (PostgreSQL):
+    a statement that reads or writes alone then costs one round trip."""
+    session.commit()  # a connection the session holds goes back to the pool; a new one is taken
+    session.connection(execution_options={"isolation_level": "AUTOCOMMIT"})
+
+
+def _resume(
+    session: Session, participant_id: int, visit: ParticipantCreate, design: Design
+) -> Participant:
+    existing = session.get(Participant, participant_id)
+    assert existing is not None, "a participant just found"
+    if existing.withdrawn_at is not None:
+        raise Refusal("excluded", "client_id", "you withdrew from this study")
+    return check_resume(existing, visit.resume_secret, design)
 
 
 def _panel_check(
@@ -165,16 +195,6 @@ def _address_cap(settings: Settings | None, arrival: Arrival) -> int | None:
     if settings is None or arrival.address in settings.rate_limit_exempt:
         return None
     return settings.places_per_address
-
-
-def _find_by_client(session: Session, experiment_ids: list[int], client_id: str):
-    return session.scalar(
-        select(Participant)
-        .join(ExperimentVersion)
-        .where(
-            ExperimentVersion.experiment_id.in_(experiment_ids), Participant.client_id == client_id
-        )
-    )
 
 
 def _refuse_participants_of_excluded(session: Session, design: Design, identity: Identity) -> None:
@@ -216,50 +236,50 @@ def _create(
     cap: int | None,
     simulated: bool = False,
 ) -> tuple[Participant, list[PlannedTrial]]:
+    """The new participant (its row and trials stored, not committed) and its trials."""
     design = served.design
-    lock_experiment(session, experiment_id, start=True)
+    if counts_places(design) or design.adaptive is not None:
+        lock_experiment(session, experiment_id)  # places are counted one start at a time
     if cap is not None:
         refuse_crowded_address(session, design, experiment_id, arrival.address_key, cap)
     between = assign_cell(session, design, experiment_id, pilot=identity.pilot)
     seed = secrets.randbelow(2**31)
     planned = schedule(design, seed, between)
-    participant = Participant(
-        version_id=served.version_id,
-        token=secrets.token_urlsafe(32),
-        client_id=identity.client_id,
-        browser_id=identity.browser_id,
-        same_browser_as=_first_of_browser(session, experiment_id, identity.browser_id),
-        resume_hash=secret_hash(secret),
-        pilot=identity.pilot,
-        seed=seed,
-        between=between,
-        user_agent=arrival.user_agent[:512],
-        panel=arrival.panel,
-        device=arrival.device,
-        address=arrival.address_key,
-        completion_code=_completion_code(design, identity),
-        device_class=arrival.device_class,
-        min_seconds=_playing_time(served, planned),
-        simulated=simulated,
-    )
-    session.add(participant)
-    session.flush()
-    if planned:  # one multi-row INSERT, no ORM objects: nothing reads them back
-        rows = [
-            {
-                "participant_id": participant.id,
-                "index": trial.index,
-                "block": trial.block,
-                "stimulus": trial.stimulus,
-                "levels": trial.levels,
-                "practice": trial.practice,
-                "catch": trial.catch,
-                "alternatives": None if trial.alternatives is None else list(trial.alternatives),
-                "order": trial.order,
-            }
-            for trial in planned
-        ]
-        insert_rows(session, Trial.__table__, rows)
+    row = {
+        "version_id": served.version_id,
+        "token": secrets.token_urlsafe(32),
+        "client_id": identity.client_id,
+        "browser_id": identity.browser_id,
+        "resume_hash": secret_hash(secret),
+        "pilot": identity.pilot,
+        "seed": seed,
+        "between": between,
+        "user_agent": arrival.user_agent[:512],
+        "panel": arrival.panel,
+        "device": arrival.device,
+        "address": arrival.address_key,
+        "completion_code": _completion_code(design, identity),
+        "device_class": arrival.device_class,
+        "min_seconds": _playing_time(served, planned),
+        "simulated": simulated,
+        "started_at": utcnow(),
+    }
+    trials = [
+        {
+            "index": trial.index,
+            "block": trial.block,
+            "stimulus": trial.stimulus,
+            "levels": trial.levels,
+            "practice": trial.practice,
+            "catch": trial.catch,
+            "alternatives": None if trial.alternatives is None else list(trial.alternatives),
+            "order": trial.order,
+        }
+        for trial in planned
+    ]
+    participant_id, same_browser_as = insert_new(session, experiment_id, row, trials)
+    # Not loaded back: the row is what was just written (nothing else reads it in this start).
+    participant = Participant(id=participant_id, same_browser_as=same_browser_as, **row)
     start_procedures(session, participant, design, len(planned))
     return participant, planned
 
@@ -270,17 +290,6 @@ def _completion_code(design: Design, identity: Identity) -> str:
     if design.completion_code and not identity.pilot:
         return design.completion_code
     return secrets.token_hex(6).upper()
-
-
-def _first_of_browser(session: Session, experiment_id: int, browser_id: str) -> int | None:
-    """The experiment's first participant who started in this browser (under another id)."""
-    return session.scalar(
-        select(func.min(Participant.id))
-        .join(ExperimentVersion)
-        .where(
-            ExperimentVersion.experiment_id == experiment_id, Participant.browser_id == browser_id
-        )
-    )
 
 
 def _playing_time(served: Served, planned: list[PlannedTrial]) -> float:

@@ -13,7 +13,7 @@ from typing import Literal
 
 from perceptlab.server.refusal import Refusal
 from perceptlab.server.store.models import Experiment
-from sqlalchemy import select, update
+from sqlalchemy import Connection, select, update
 from sqlalchemy.orm import Session
 
 State = Literal["open", "paused", "closed"]
@@ -26,13 +26,12 @@ REFUSALS = {
 }
 
 
-def recruiting_state(session: Session, experiment_id: int) -> State:
-    return session.scalar(select(Experiment.recruiting).where(Experiment.id == experiment_id))
+def recruiting_state(connection: Connection | Session, experiment_id: int) -> State:
+    return connection.scalar(select(Experiment.recruiting).where(Experiment.id == experiment_id))
 
 
-def check_open(session: Session, experiment_id: int, *, pilot: bool = False) -> None:
+def refuse_closed(state: State, *, pilot: bool = False) -> None:
     """Refuse a new session of an experiment that is paused (unless a pilot) or closed."""
-    state = recruiting_state(session, experiment_id)
     if state == "open" or (state == "paused" and pilot):
         return
     raise Refusal("closed", "slug", REFUSALS[state])

@@ -11,9 +11,7 @@ reversed or matched to an id without the secret. A pilot leaves none: a try-out 
 
 from __future__ import annotations
 
-from perceptlab.server.participation.identity import Identity
 from perceptlab.server.participation.installation import installation_secret, keyed_hash
-from perceptlab.server.refusal import Refusal
 from perceptlab.server.store.models import Participant, Tombstone
 from sqlalchemy.orm import Session
 
@@ -34,11 +32,3 @@ def bury(session: Session, slug: str, participant: Participant, reason: str) -> 
     key = tombstone_key(session, slug, participant.client_id)
     if session.get(Tombstone, key) is None:
         session.add(Tombstone(key=key, experiment=slug, reason=reason))
-
-
-def refuse_buried(session: Session, slug: str, identity: Identity, field: str) -> None:
-    """Refuse a new session for an identity that left this experiment before."""
-    if identity.pilot:
-        return
-    if session.get(Tombstone, tombstone_key(session, slug, identity.client_id)) is not None:
-        raise Refusal("excluded", field, REFUSAL)

@@ -117,8 +117,10 @@ def _start(
         base,
         resume_secret=secret,
         new_trials=trials,
-        # Trials given back: a participant just made, on the served version.
-        served_number=served.version_number if trials is not None else None,
+        # A participant of the served version (one just made, surely): its number is known.
+        served_number=served.version_number
+        if participant.version_id == served.version_id
+        else None,
     )
     return reply, design, _adaptive(session, participant, design, reply)
 

@@ -101,9 +101,9 @@ async def _recruiting(db: Database, served: Served) -> State:
     """Whether the study takes newcomers. The page of a link study loads while the database is
     away: it is then taken as open (a start says what is wrong once the database is back)."""
     if served.design.recruitment != "link":
-        return await db.run(recruiting_of, served)
+        return await db.run_autocommit(recruiting_of, served)
     try:
-        return await db.run(recruiting_of, served)
+        return await db.run_autocommit(recruiting_of, served)
     except (DBAPIError, PoolTimeout):
         return "open"
     except Refusal as refusal:  # the server is busy (`Database.run`)
