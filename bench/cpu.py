@@ -51,7 +51,14 @@ import httpx
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from harness import ServerProcess, cpu_of, design_folder, fresh_database, stored_count  # noqa: E402
+from harness import (  # noqa: E402
+    ServerProcess,
+    analyze,
+    cpu_of,
+    design_folder,
+    fresh_database,
+    stored_count,
+)
 from perceptlab.server.store.db import make_engine  # noqa: E402
 
 SLUG, TRIALS = "load-48", 48
@@ -196,6 +203,8 @@ async def measure(targets: list[Target], in_flight: int, args: argparse.Namespac
                 result = await one_round(client, target, args.round_s, not args.no_events)
                 if round_:
                     target.rounds.append(result)
+                else:
+                    analyze(target.database_url)  # as autovacuum would (`harness.analyze`)
 
 
 class AsyncClients:

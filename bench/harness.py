@@ -70,6 +70,22 @@ def design_folder(design: Path = LOAD_DESIGN) -> Iterator[Path]:
         yield folder
 
 
+def analyze(url: str) -> None:
+    """Gather PostgreSQL's table statistics, as its autovacuum does once a table has some rows.
+
+    A machine whose PostgreSQL runs with autovacuum off never gathers them: a statement
+    prepared while a table was nearly empty then keeps a plan made for an empty table (a trial
+    found by scanning every trial, slower with every session) on that connection for good. The
+    benchmarks call this after the warm-up, so every platform is measured as on a default
+    PostgreSQL. Nothing on SQLite."""
+    if not url.startswith("postgresql"):
+        return
+    engine = create_engine(url, isolation_level="AUTOCOMMIT")
+    with engine.connect() as connection:
+        connection.execute(text("ANALYZE"))
+    engine.dispose()
+
+
 def free_port() -> int:
     with socket.socket() as probe:
         probe.bind(("127.0.0.1", 0))

@@ -46,7 +46,7 @@ import httpx
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 sys.path.insert(0, str(Path(__file__).resolve().parent / "peers"))
 
-from harness import ServerProcess, cpu_of, design_folder, free_port  # noqa: E402
+from harness import ServerProcess, analyze, cpu_of, design_folder, free_port  # noqa: E402
 from protocols import USER_AGENT, Gate, Tally, otree, perceptlab, psiturk  # noqa: E402
 from sqlalchemy import create_engine, text  # noqa: E402
 from tables import report  # noqa: E402
@@ -323,6 +323,8 @@ async def measure(peers: dict[str, Peer], args: argparse.Namespace) -> dict:
                     + (f", ERRORS {figures['errors']}" if figures["errors"] else ""),
                     file=sys.stderr,
                 )
+                if round_ < 0:
+                    analyze(peers[name].sqlalchemy_url)  # as autovacuum would (`harness.analyze`)
                 key = (name, concurrency)
                 results.setdefault(key, {"rounds": [], "warmup": []})
                 results[key]["warmup" if round_ < 0 else "rounds"].append(figures)

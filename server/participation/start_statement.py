@@ -84,13 +84,16 @@ def look_up(session: Session, experiment_id: int, client_id: str, tombstone: str
 @cache
 def _look_up() -> Select:
     experiment_id = bindparam("experiment_id")
+    # LIMIT, not min(): PostgreSQL would answer min() by the primary key's index, scanning
+    # every participant for an identity that has none. An identity has one per experiment.
     existing = (
-        select(func.min(PARTICIPANTS.c.id))
+        select(PARTICIPANTS.c.id)
         .join(VERSIONS)
         .where(
             VERSIONS.c.experiment_id == experiment_id,
             PARTICIPANTS.c.client_id == bindparam("client_id"),
         )
+        .limit(1)
         .scalar_subquery()
     )
     recruiting = select(EXPERIMENTS.c.recruiting).where(EXPERIMENTS.c.id == experiment_id)

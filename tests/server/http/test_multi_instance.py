@@ -36,9 +36,9 @@ def test_two_instances_one_killed_nothing_lost(postgres_server, experiments_dir,
     engine = make_engine(url)
     first = LoggedServer(url, experiments_dir, tmp_path / "first.log")
     second = LoggedServer(url, experiments_dir, tmp_path / "second.log")
+    proxy = Nginx(tmp_path, [first.port, second.port])  # first: it skips where nginx is missing
     first.start()
     second.start()
-    proxy = Nginx(tmp_path, [first.port, second.port])
     result: dict = {}
     done = threading.Event()
 
