@@ -89,6 +89,7 @@ class ClipLibrary:
         self.root = root.resolve()
         self._by_file: dict[str, Clip] = {}
         self._by_name: dict[str, Clip] = {}
+        self._paths: dict[str, Path] = {}  # design file -> its path inside the folder
         self._lock = threading.Lock()
         # Adaptive clips missing when added: another server process may render one, whose
         # name a page then asks this one for (`find`).
@@ -154,9 +155,14 @@ class ClipLibrary:
 
     def current(self, file: str) -> Clip | None:
         """`file` as it is on disk now; None if it is missing or outside the clip folder."""
-        path = (self.root / file).resolve()
-        if not path.is_relative_to(self.root):
-            return None
+        path = self._paths.get(file)
+        if path is None:
+            path = (self.root / file).resolve()
+            if not path.is_relative_to(self.root):
+                return None
+            # Resolved once per file (every start names its clips): its bytes are still
+            # checked below on every call.
+            self._paths[file] = path
         try:
             stat = path.stat()
         except OSError:

@@ -163,6 +163,9 @@ class Registry:
         raise RuntimeError(f"could not record a version of {loaded.design.slug}")
 
     def _folder(self, slug: str, folder: Path) -> ClipLibrary:
+        known = self._folders.get((slug, folder))  # a folder given resolved: no resolve again
+        if known is not None:
+            return known
         key = (slug, folder.resolve())
         if key not in self._folders:
             self._folders[key] = ClipLibrary(folder)
