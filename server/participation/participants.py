@@ -29,7 +29,7 @@ from perceptlab.server.participation.identity import (
 )
 from perceptlab.server.participation.installation import keyed_hash
 from perceptlab.server.participation.recruiting import refuse_closed
-from perceptlab.server.participation.start_statement import insert_new, look_up
+from perceptlab.server.participation.start_statement import Guard, insert_new, look_up
 from perceptlab.server.refusal import Refusal
 from perceptlab.server.schemas import ParticipantCreate, ParticipantPublic, TrialPublic
 from perceptlab.server.store.models import (
@@ -114,9 +114,29 @@ def start_or_resume(
     # write where one statement makes the participant (`start_statement.py`).
     postgresql = session.get_bind().dialect.name == "postgresql"
     one_statement = postgresql and not counts_places(design) and design.adaptive is None
+    # A bot's made-up id is on no panel: where the server allows bots it is taken as it comes.
+    bot = visit.simulated and settings is not None and settings.allow_simulated
+    check = None if bot else _panel_check(settings, design, identity)
+    key = None if identity.pilot else tombstone_key(session, design.slug, identity.client_id)
+    secret = visit.resume_secret or new_secret()
     if postgresql:
         _autocommit(session)
-    key = None if identity.pilot else tombstone_key(session, design.slug, identity.client_id)
+    excluding = bool(design.exclude_participants_of) and not identity.pilot
+    if one_statement and check is None and not excluding:
+        # The whole start in one statement, its reads its guard; where it makes no one (a
+        # resume, a refusal) the read below says why. Only a design that counts no places,
+        # asks no panel and excludes no other study's participants.
+        try:
+            made = _create(
+                session, served, experiment_id, identity, secret, arrival, None,
+                visit.simulated, Guard(identity.pilot, key),
+            )  # fmt: skip
+        except IntegrityError:  # the same identity started twice at once: the first is kept
+            session.rollback()
+            _autocommit(session)
+            made = None
+        if made is not None:
+            return made[0], None if visit.resume_secret else secret, made[1]
     found = look_up(session, experiment_id, identity.client_id, key)
     if found.existing is not None:
         return _resume(session, found.existing, visit, design), None, None
@@ -125,9 +145,6 @@ def start_or_resume(
         _refuse_participants_of_excluded(session, design, identity)
         if found.buried:
             raise Refusal("excluded", "client_id", BURIED)
-    # A bot's made-up id is on no panel: where the server allows bots it is taken as it comes.
-    bot = visit.simulated and settings is not None and settings.allow_simulated
-    check = None if bot else _panel_check(settings, design, identity)
     # End the read where it matters: the panel is asked with no connection held (the commit
     # gives it back; Prolific may take a moment), and a write under the experiment's lock
     # begins its transaction with the lock (on SQLite a read's snapshot cannot take the write
@@ -136,13 +153,14 @@ def start_or_resume(
         session.commit()
     verified = bot or _verify(check, design, identity, arrival)
     cap = None if verified or identity.pilot else _address_cap(settings, arrival)
-    secret = visit.resume_secret or new_secret()
     if one_statement and check is not None:
         _autocommit(session)
     try:
-        participant, planned = _create(
+        made = _create(
             session, served, experiment_id, identity, secret, arrival, cap, visit.simulated
         )
+        assert made is not None, "an unguarded write makes its participant"
+        participant, planned = made
         session.commit()
     except IntegrityError:  # the same identity started twice at once: keep the first
         session.rollback()
@@ -235,8 +253,10 @@ def _create(
     arrival: Arrival,
     cap: int | None,
     simulated: bool = False,
-) -> tuple[Participant, list[PlannedTrial]]:
-    """The new participant (its row and trials stored, not committed) and its trials."""
+    guard: Guard | None = None,
+) -> tuple[Participant, list[PlannedTrial]] | None:
+    """The new participant (its row and trials stored, not committed) and its trials; None
+    where the `guard` held the write back."""
     design = served.design
     if counts_places(design) or design.adaptive is not None:
         lock_experiment(session, experiment_id)  # places are counted one start at a time
@@ -277,7 +297,10 @@ def _create(
         }
         for trial in planned
     ]
-    participant_id, same_browser_as = insert_new(session, experiment_id, row, trials)
+    stored = insert_new(session, experiment_id, row, trials, guard)
+    if stored is None:
+        return None
+    participant_id, same_browser_as = stored
     # Not loaded back: the row is what was just written (nothing else reads it in this start).
     participant = Participant(id=participant_id, same_browser_as=same_browser_as, **row)
     start_procedures(session, participant, design, len(planned))

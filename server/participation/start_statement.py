@@ -31,6 +31,7 @@ from perceptlab.server.store.models import (
 from sqlalchemy import (
     JSON,
     Select,
+    and_,
     bindparam,
     cast,
     column,
@@ -38,6 +39,7 @@ from sqlalchemy import (
     func,
     insert,
     literal,
+    or_,
     select,
     true,
     update,
@@ -105,23 +107,40 @@ def _look_up() -> Select:
     )
 
 
+@dataclass(frozen=True)
+class Guard:
+    """A write made only if the start may make someone: the identity (the row's `client_id`)
+    has no participant of the experiment, the experiment takes newcomers (a pilot's also while
+    it is paused) and no tombstone is kept under `tombstone` (None: a pilot's, never looked
+    for). What `look_up` reads, checked in the write itself: the start is then one statement."""
+
+    pilot: bool
+    tombstone: str | None
+
+
 def insert_new(
     session: Session,
     experiment_id: int,
     row: dict[str, Any],
     trials: list[dict[str, Any]],
-) -> tuple[int, int | None]:
+    guard: Guard | None = None,
+) -> tuple[int, int | None] | None:
     """Bump the experiment's start counter and insert the participant `row` (every column but
     `id` and `same_browser_as`) and its `trials` (each `TRIAL_COLUMNS`): the participant's id and
     the experiment's earlier participant who started in the same browser (None if none).
 
-    In the caller's transaction, or on PostgreSQL in autocommit as one transaction of its own."""
+    In the caller's transaction, or on PostgreSQL in autocommit as one transaction of its own.
+    With a `guard` (PostgreSQL only) nothing is written, and None returned, unless it holds."""
     params = {**row, "experiment_id": experiment_id}
     connection = session.connection()  # Core statements: none of the ORM's work is needed
     if connection.dialect.name == "postgresql":
         params["trials"] = trials
-        stored = connection.execute(_insert_new_postgresql(tuple(row)), params).one()
-        return stored.id, stored.same_browser_as
+        if guard is not None:
+            params |= {"pilot": guard.pilot, "key": guard.tombstone}
+        statement = _insert_new_postgresql(tuple(row), guard is not None)
+        stored = connection.execute(statement, params).first()
+        return None if stored is None else (stored.id, stored.same_browser_as)
+    assert guard is None, "a guarded write is PostgreSQL's one statement"
     connection.execute(_bump(), params)
     stored = connection.execute(_insert_participant(tuple(row)), params).one()
     if trials:
@@ -167,10 +186,27 @@ def _insert_participant(names: tuple[str, ...]):
     )
 
 
+def _guarded(bump):
+    """The bump made only where `Guard` holds (no row: nothing more is written)."""
+    taken = (
+        select(PARTICIPANTS.c.id)
+        .join(VERSIONS)
+        .where(
+            VERSIONS.c.experiment_id == bindparam("experiment_id"),
+            PARTICIPANTS.c.client_id == bindparam("client_id"),
+        )
+    )
+    recruiting = EXPERIMENTS.c.recruiting
+    admitted = or_(recruiting == "open", and_(recruiting == "paused", bindparam("pilot")))
+    buried = select(Tombstone.__table__.c.key).where(Tombstone.__table__.c.key == bindparam("key"))
+    return bump.where(admitted, ~taken.exists(), ~buried.exists())
+
+
 @cache
-def _insert_new_postgresql(names: tuple[str, ...]) -> Select:
+def _insert_new_postgresql(names: tuple[str, ...], guarded: bool = False) -> Select:
     """PostgreSQL: the bump, the participant and its trials in one statement."""
-    bumped = _bump().returning(EXPERIMENTS.c.id).cte("bumped")
+    bump = _guarded(_bump()) if guarded else _bump()
+    bumped = bump.returning(EXPERIMENTS.c.id).cte("bumped")
     values = _participant_values(names).select_from(bumped)
     made = (
         insert(PARTICIPANTS)

@@ -7,8 +7,15 @@ from __future__ import annotations
 
 from datetime import UTC, datetime
 
-from perceptlab.server.participation.start_statement import TRIAL_COLUMNS, insert_new, look_up
+from helpers.postgres import fresh_postgres
+from perceptlab.server.participation.start_statement import (
+    TRIAL_COLUMNS,
+    Guard,
+    insert_new,
+    look_up,
+)
 from perceptlab.server.store.db import make_engine
+from perceptlab.server.store.migrate import upgrade
 from perceptlab.server.store.models import (
     Experiment,
     ExperimentVersion,
@@ -16,7 +23,7 @@ from perceptlab.server.store.models import (
     Tombstone,
     Trial,
 )
-from sqlalchemy import String, cast, insert, select
+from sqlalchemy import String, cast, func, insert, select, update
 from sqlalchemy.orm import Session
 
 AWKWARD = 'it\'s\ta \\ back\nslash, "quoted", é'
@@ -135,3 +142,48 @@ def test_the_start_read_finds_the_participant_the_state_and_the_tombstone(databa
         nobody = look_up(session, experiment.id, "someone else", None)
         assert (nobody.existing, nobody.recruiting, nobody.buried) == (None, "paused", False)
     engine.dispose()
+
+
+def test_a_guarded_write_makes_someone_only_where_the_start_may(postgres_server):
+    """PostgreSQL's one-statement start (`Guard`): nothing is written for an identity that
+    has a participant, while the study is paused (but for a pilot), or for a tombstone."""
+    url, drop = fresh_postgres(postgres_server)
+    upgrade(url)
+    engine = make_engine(url)
+    with Session(engine) as session:
+        experiment = Experiment(slug="start-guard")
+        session.add(experiment)
+        session.flush()
+        version = ExperimentVersion(
+            experiment_id=experiment.id, number=1, sha256="2" * 64, title="t", text="x", design={}
+        )
+        session.add(version)
+        session.add(Tombstone(key="t" * 64, experiment="start-guard", reason="withdrawn"))
+        session.commit()
+
+        def write(token: str, guard: Guard):
+            made = insert_new(session, experiment.id, row(version.id, token), trials(), guard)
+            session.commit()
+            return made
+
+        def count() -> int:
+            return session.scalar(select(func.count()).select_from(Participant))
+
+        first = write("d" * 43, Guard(pilot=False, tombstone=None))
+        assert first is not None and count() == 1
+        assert write("d" * 8 + "e" * 35, Guard(pilot=False, tombstone=None)) is None  # taken
+        assert write("f" * 43, Guard(pilot=False, tombstone="t" * 64)) is None  # buried
+        session.execute(update(Experiment).values(recruiting="paused"))
+        session.commit()
+        assert write("g" * 43, Guard(pilot=False, tombstone=None)) is None  # paused
+        assert write("h" * 43, Guard(pilot=True, tombstone=None)) is not None  # a pilot may
+        session.execute(update(Experiment).values(recruiting="closed"))
+        session.commit()
+        assert write("i" * 43, Guard(pilot=True, tombstone=None)) is None  # closed to all
+        assert count() == 2
+        trial_rows = session.scalar(select(func.count()).select_from(Trial))
+        assert trial_rows == 2 * len(trials())  # none for a write held back
+        starts = session.scalar(select(Experiment.starts).where(Experiment.id == experiment.id))
+        assert starts == 2  # the counter bumped only for those made
+    engine.dispose()
+    drop()
