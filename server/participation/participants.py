@@ -1,13 +1,10 @@
-"""Starting and resuming a participant's session, and what its page is told."""
+"""Starting and resuming a participant's session (what its page is then told: `state.py`)."""
 
 from __future__ import annotations
 
 import secrets
-from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
-from perceptlab.server.catalog.clips import MISSING
-from perceptlab.server.catalog.pins import VersionedClips
 from perceptlab.server.catalog.registry import Served
 from perceptlab.server.config import Settings
 from perceptlab.server.design.schedule import PlannedTrial, clip_files, schedule
@@ -31,20 +28,17 @@ from perceptlab.server.participation.installation import keyed_hash
 from perceptlab.server.participation.recruiting import refuse_closed
 from perceptlab.server.participation.start_statement import Guard, insert_new, look_up
 from perceptlab.server.refusal import Refusal
-from perceptlab.server.schemas import ParticipantCreate, ParticipantPublic, TrialPublic
+from perceptlab.server.schemas import ParticipantCreate
 from perceptlab.server.store.models import (
     Experiment,
     ExperimentVersion,
     Participant,
-    Response,
-    Trial,
     utcnow,
 )
 from perceptlab.server.trust.address_places import refuse_crowded_address
-from perceptlab.server.trust.quality import withheld
 from perceptlab.server.trust.tombstones import REFUSAL as BURIED
 from perceptlab.server.trust.tombstones import tombstone_key
-from sqlalchemy import func, or_, select
+from sqlalchemy import or_, select
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
 
@@ -323,88 +317,3 @@ def _playing_time(served: Served, planned: list[PlannedTrial]) -> float:
     # Each clip's length read once (a lookup stats its file), summed in the trials' order.
     seconds = {file: served.clips.seconds(file) or 0.0 for file in set(shown)}
     return sum(seconds[file] for file in shown)
-
-
-def answered_indices(session: Session, participant: Participant) -> list[int]:
-    return list(
-        session.scalars(
-            select(Trial.index)
-            .join(Response, Response.trial_id == Trial.id)
-            .where(Trial.participant_id == participant.id)
-            .order_by(Trial.index)
-        )
-    )
-
-
-def trial_count(session: Session, participant: Participant) -> int:
-    return session.scalar(select(func.count()).where(Trial.participant_id == participant.id))
-
-
-def public_state(
-    session: Session,
-    participant: Participant,
-    design: Design,
-    clips: VersionedClips | None,
-    clip_base: str | None = None,
-    resume_secret: str | None = None,
-    new_trials: Sequence[PlannedTrial] | None = None,
-    served_number: int | None = None,
-) -> ParticipantPublic:
-    """What the participant's page needs to run or resume the session.
-
-    `new_trials` are the trials of a participant who has just started (`start_or_resume`
-    gives them): nothing answered yet, nothing to read back from the database. With them,
-    `served_number` is the number of the served version they started on: its row is not read
-    either (its clips are named by the pins this process keeps of it).
-
-    Clips come from the app (`/e/{slug}/clips/NAME`) unless `clip_base` names another place
-    (`BASE/{slug}/NAME`, as `perceptlab clips publish` writes them); NAME is the clip's content
-    hash (`clips.py`), never its file name. `clips` is None when the experiment is no longer
-    served (its clips are then not either). A choice trial (fixed pair or adaptive) gives both
-    clips in the order shown (`clip_urls`); an adaptive clip not rendered yet is named
-    MISSING (the route waits for it before it answers).
-    """
-    base = f"{clip_base.rstrip('/')}/{design.slug}" if clip_base else f"/e/{design.slug}/clips"
-    files = {stimulus.id: stimulus.file for stimulus in design.every_stimulus}
-    if new_trials is None:
-        trials: Sequence[Trial] | Sequence[PlannedTrial] = session.scalars(
-            select(Trial).where(Trial.participant_id == participant.id).order_by(Trial.index)
-        ).all()
-        answered = answered_indices(session, participant)
-    else:
-        trials, answered = new_trials, []
-    shown = {trial.index: clip_files(trial, files) for trial in trials}
-    used = {file for played in shown.values() for file in played}
-    # Named by the participant's own version's pins: the bytes they started with (`pins.py`).
-    version = participant.version_id if served_number is not None else participant.version
-    names = {file: clips.name(file, version) if clips else MISSING for file in used}
-    done = set(answered)
-    return ParticipantPublic(
-        token=participant.token,
-        experiment=design.slug,
-        version=served_number if served_number is not None else participant.version.number,
-        trials=[
-            TrialPublic(
-                index=trial.index,
-                block=trial.block,
-                practice=trial.practice,
-                clip_url=f"{base}/{names[shown[trial.index][0]]}",
-                clip_urls=(
-                    None
-                    if trial.alternatives is None
-                    else [f"{base}/{names[file]}" for file in shown[trial.index]]
-                ),
-            )
-            for trial in trials
-        ],
-        answered=answered,
-        next_index=next((t.index for t in trials if t.index not in done), None),
-        completed=participant.completed_at is not None,
-        completion_code=(
-            participant.completion_code
-            if participant.completed_at and not withheld(session, participant)
-            else None
-        ),
-        calibration=participant.calibration,
-        resume_secret=resume_secret,
-    )

@@ -14,7 +14,7 @@ from perceptlab.server.participation.adaptive import ClipService, next_trial
 from perceptlab.server.participation.answer_statement import insert_if_due, store_if_due
 from perceptlab.server.participation.completion import check_completion
 from perceptlab.server.participation.events import insert_events, remember_participant
-from perceptlab.server.participation.participants import answered_indices, trial_count
+from perceptlab.server.participation.state import answered_indices, trial_count
 from perceptlab.server.refusal import Refusal
 from perceptlab.server.schemas import (
     RECORDED,

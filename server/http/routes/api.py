@@ -29,7 +29,7 @@ from perceptlab.server.http.page_config import PageConfig, page_config
 from perceptlab.server.participation.adaptive import Pending, pending, progress
 from perceptlab.server.participation.heartbeat import beat
 from perceptlab.server.participation.installation import installation_secret
-from perceptlab.server.participation.participants import Arrival, public_state, start_or_resume
+from perceptlab.server.participation.participants import Arrival, start_or_resume
 from perceptlab.server.participation.responses import (
     add_event,
     calibrate,
@@ -37,6 +37,7 @@ from perceptlab.server.participation.responses import (
     plays_seen,
     save_response,
 )
+from perceptlab.server.participation.state import public_state
 from perceptlab.server.schemas import (
     CalibrationCreate,
     CompletionPublic,

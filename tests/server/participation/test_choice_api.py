@@ -13,7 +13,7 @@ from perceptlab.server.data.export import describe, export_rows
 from perceptlab.server.data.export_choice import CHOICE
 from perceptlab.server.data.export_tables import trials_table
 from perceptlab.server.data.psychds import write_dataset
-from perceptlab.server.participation.participants import public_state
+from perceptlab.server.participation.state import public_state
 from perceptlab.server.store.db import make_engine, make_sessionmaker
 from perceptlab.server.store.models import Participant, Response, Trial
 from sqlalchemy import select
