@@ -35,7 +35,6 @@ from sqlalchemy import (
     bindparam,
     cast,
     column,
-    exists,
     func,
     insert,
     literal,
@@ -83,27 +82,32 @@ def look_up(session: Session, experiment_id: int, client_id: str, tombstone: str
     return Lookup(row.existing, row.recruiting, bool(row.buried))
 
 
-@cache
-def _look_up() -> Select:
-    experiment_id = bindparam("experiment_id")
-    # LIMIT, not min(): PostgreSQL would answer min() by the primary key's index, scanning
-    # every participant for an identity that has none. An identity has one per experiment.
-    existing = (
+def _taken() -> Select:
+    """This identity's (`client_id`) participants of the experiment, any version."""
+    return (
         select(PARTICIPANTS.c.id)
         .join(VERSIONS)
         .where(
-            VERSIONS.c.experiment_id == experiment_id,
+            VERSIONS.c.experiment_id == bindparam("experiment_id"),
             PARTICIPANTS.c.client_id == bindparam("client_id"),
         )
-        .limit(1)
-        .scalar_subquery()
     )
-    recruiting = select(EXPERIMENTS.c.recruiting).where(EXPERIMENTS.c.id == experiment_id)
-    buried = exists().where(Tombstone.__table__.c.key == bindparam("key"))
+
+
+def _buried() -> Select:
+    tombstones = Tombstone.__table__
+    return select(tombstones.c.key).where(tombstones.c.key == bindparam("key"))
+
+
+@cache
+def _look_up() -> Select:
+    recruiting = select(EXPERIMENTS.c.recruiting).where(
+        EXPERIMENTS.c.id == bindparam("experiment_id")
+    )
     return select(
-        existing.label("existing"),
+        _taken().limit(1).scalar_subquery().label("existing"),  # an identity has one at most
         recruiting.scalar_subquery().label("recruiting"),
-        buried.label("buried"),
+        _buried().exists().label("buried"),
     )
 
 
@@ -188,18 +192,9 @@ def _insert_participant(names: tuple[str, ...]):
 
 def _guarded(bump):
     """The bump made only where `Guard` holds (no row: nothing more is written)."""
-    taken = (
-        select(PARTICIPANTS.c.id)
-        .join(VERSIONS)
-        .where(
-            VERSIONS.c.experiment_id == bindparam("experiment_id"),
-            PARTICIPANTS.c.client_id == bindparam("client_id"),
-        )
-    )
     recruiting = EXPERIMENTS.c.recruiting
     admitted = or_(recruiting == "open", and_(recruiting == "paused", bindparam("pilot")))
-    buried = select(Tombstone.__table__.c.key).where(Tombstone.__table__.c.key == bindparam("key"))
-    return bump.where(admitted, ~taken.exists(), ~buried.exists())
+    return bump.where(admitted, ~_taken().exists(), ~_buried().exists())
 
 
 @cache

@@ -67,6 +67,20 @@ def row(version_id: int, token: str) -> dict:
     }
 
 
+def experiment_of(session: Session, slug: str, **columns) -> tuple[Experiment, ExperimentVersion]:
+    """A stored experiment and its first version (flushed)."""
+    experiment = Experiment(slug=slug, **columns)
+    session.add(experiment)
+    session.flush()
+    version = ExperimentVersion(
+        experiment_id=experiment.id, number=1, sha256=slug.ljust(64, "0"), title="t", text="x",
+        design={},
+    )  # fmt: skip
+    session.add(version)
+    session.flush()
+    return experiment, version
+
+
 def stored_text(session: Session, model, where) -> list[tuple]:
     columns = [c for c in model.__table__.c if c.name not in ("id", "participant_id", "token")]
     return session.execute(
@@ -77,14 +91,7 @@ def stored_text(session: Session, model, where) -> list[tuple]:
 def test_the_start_write_stores_what_the_orm_stores(database_url):
     engine = make_engine(database_url)
     with Session(engine) as session:
-        experiment = Experiment(slug="start-write")
-        session.add(experiment)
-        session.flush()
-        version = ExperimentVersion(
-            experiment_id=experiment.id, number=1, sha256="0" * 64, title="t", text="x", design={}
-        )
-        session.add(version)
-        session.flush()
+        experiment, version = experiment_of(session, "start-write")
         # The ORM's way: the participant object flushed, the trials by an INSERT.
         orm = Participant(**row(version.id, "a" * 43), same_browser_as=None)
         session.add(orm)
@@ -125,13 +132,7 @@ def stored_columns(session: Session, participant_id: int) -> dict[str, tuple]:
 def test_the_start_read_finds_the_participant_the_state_and_the_tombstone(database_url):
     engine = make_engine(database_url)
     with Session(engine) as session:
-        experiment = Experiment(slug="start-read", recruiting="paused")
-        session.add(experiment)
-        session.flush()
-        version = ExperimentVersion(
-            experiment_id=experiment.id, number=1, sha256="1" * 64, title="t", text="x", design={}
-        )
-        session.add(version)
+        experiment, version = experiment_of(session, "start-read", recruiting="paused")
         session.add(Tombstone(key="k" * 64, experiment="start-read", reason="withdrawn"))
         session.flush()
         participant = Participant(**row(version.id, "c" * 43))
@@ -151,13 +152,7 @@ def test_a_guarded_write_makes_someone_only_where_the_start_may(postgres_server)
     upgrade(url)
     engine = make_engine(url)
     with Session(engine) as session:
-        experiment = Experiment(slug="start-guard")
-        session.add(experiment)
-        session.flush()
-        version = ExperimentVersion(
-            experiment_id=experiment.id, number=1, sha256="2" * 64, title="t", text="x", design={}
-        )
-        session.add(version)
+        experiment, version = experiment_of(session, "start-guard")
         session.add(Tombstone(key="t" * 64, experiment="start-guard", reason="withdrawn"))
         session.commit()
 
