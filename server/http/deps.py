@@ -53,7 +53,8 @@ class AsParticipant:
     """Runs work as the participant of a token, on that participant's own design version.
 
     ``await as_participant(token, work, *args)`` calls ``work(session, participant, design,
-    *args)`` in the same thread hop that finds the participant (one hop, one Session).
+    *args)`` in the same thread hop that finds the participant (one hop, one Session);
+    ``urgent=True`` where the participant waits on the reply (`Database.run`).
     """
 
     def __init__(
@@ -61,8 +62,10 @@ class AsParticipant:
     ) -> None:
         self.db, self.registry, self.limited = db, registry, limited
 
-    async def __call__(self, token: str, work: Callable[..., T], *args: Any) -> T:
-        return await self.db.run(self._in_session, token, work, args)
+    async def __call__(
+        self, token: str, work: Callable[..., T], *args: Any, urgent: bool = False
+    ) -> T:
+        return await self.db.run(self._in_session, token, work, args, urgent=urgent)
 
     def _in_session(
         self, session: Session, token: str, work: Callable[..., T], args: tuple[Any, ...]

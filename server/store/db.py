@@ -8,7 +8,8 @@ autocommit, for the one-statement save of a response). Database work has its own
 equal to the connection pool, so a thread that runs it always finds a connection: the pool never
 waits, and nothing waits on the 30-second pool timeout (the old failure: threads waiting for
 connections held by requests that waited for threads). Past `queue` waiting requests the server
-answers a quick 503 with `Retry-After`, which the page's outbox honours.
+answers a quick 503 with `Retry-After`, which the page's outbox honours. While every thread is
+busy, work a person waits on is let in first (`gate.py`).
 
 SQLite runs in WAL mode so readers never block the one writer.
 
@@ -28,6 +29,7 @@ from typing import Any, TypeVar
 import anyio
 import anyio.to_thread
 from perceptlab.server.refusal import Refusal
+from perceptlab.server.store.gate import Gate
 from sqlalchemy import Connection, Engine, create_engine, event, text
 from sqlalchemy.exc import DisconnectionError
 from sqlalchemy.orm import Session, sessionmaker
@@ -130,25 +132,29 @@ class Database:
         # Each statement its own transaction: a single-statement write then costs one round
         # trip, without BEGIN and COMMIT (see `run_autocommit`).
         self.autocommit = engine.execution_options(isolation_level="AUTOCOMMIT")
+        self.gate = Gate(threads)  # who gets a thread next (gate.py)
         self._limiter: anyio.CapacityLimiter | None = None
 
     @property
     def limiter(self) -> anyio.CapacityLimiter:
-        # Made on first use, inside the event loop (anyio limiters belong to a running loop).
+        # The threads themselves; the gate lets no more work in than there are. Made on first
+        # use, inside the event loop (anyio limiters belong to a running loop).
         if self._limiter is None:
             self._limiter = anyio.CapacityLimiter(self.threads)
         return self._limiter
 
-    async def run(self, work: Callable[..., T], *args: Any) -> T:
-        """`work(session, *args)` in a worker thread; the session is closed before it returns."""
-        return await self._run(self._in_session, work, args)
+    async def run(self, work: Callable[..., T], *args: Any, urgent: bool = False) -> T:
+        """`work(session, *args)` in a worker thread; the session is closed before it returns.
+        `urgent`: a person waits on it (the page, a start), so it goes ahead of waiting work
+        no one waits on (answers and events, which wait in the page's outbox)."""
+        return await self._run(self._in_session, work, args, urgent)
 
-    async def run_autocommit(self, work: Callable[..., T], *args: Any) -> T:
+    async def run_autocommit(self, work: Callable[..., T], *args: Any, urgent: bool = False) -> T:
         """`work(connection, *args)` in a worker thread, on a Core connection where every
         statement commits on its own (no transaction around them, no Session): for work whose
         one write is one statement, durable as soon as it returns. The connection is back in
         the pool before this returns."""
-        return await self._run(self._in_autocommit, work, args)
+        return await self._run(self._in_autocommit, work, args, urgent)
 
     def _in_session(self, work: Callable[..., T], args: tuple[Any, ...]) -> T:
         with self.sessions() as session:
@@ -159,14 +165,18 @@ class Database:
             return work(connection, *args)
 
     async def _run(
-        self, in_thread: Callable[..., T], work: Callable[..., T], args: tuple[Any, ...]
+        self,
+        in_thread: Callable[..., T],
+        work: Callable[..., T],
+        args: tuple[Any, ...],
+        urgent: bool,
     ) -> T:
-        limiter = self.limiter
-        if limiter.statistics().tasks_waiting >= self.queue:
+        if self.gate.waiting >= self.queue:
             raise Refusal(
                 "unavailable",
                 "server",
                 "the study server is busy right now; your answers are kept, try again shortly",
                 retry_after=1,
             )
-        return await anyio.to_thread.run_sync(in_thread, work, args, limiter=limiter)
+        async with self.gate.enter(urgent):
+            return await anyio.to_thread.run_sync(in_thread, work, args, limiter=self.limiter)

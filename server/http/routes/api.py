@@ -85,7 +85,7 @@ async def start(
     clips.check_startable(served.design)
     clips.order_start(served.design)
     reply, design, due = await db.run(
-        _start, settings, served, registry, body, address, user_agent[:512]
+        _start, settings, served, registry, body, address, user_agent[:512], urgent=True
     )
     await clips.ready(design, reply, due, retry=reply.resume_secret is None)
     return reply
@@ -132,7 +132,7 @@ async def state(request: Request, token: Token, as_participant: ReadsDep) -> Par
     trial due exist (`adaptive_clips.py`)."""
     clips_of = request.app.state.registry.clips
     base = request.app.state.settings.clip_base_url
-    reply, design, due = await as_participant(token, _state, clips_of, base)
+    reply, design, due = await as_participant(token, _state, clips_of, base, urgent=True)
     await _adaptive_clips(request).ready(design, reply, due)
     return reply
 
@@ -165,7 +165,7 @@ def _adaptive(
 async def participant_config(token: Token, as_participant: ReadsDep) -> PageConfig:
     """The page config of the participant's own version, which may be older than the served one:
     a session runs on the version it started on, and its answers are checked against it."""
-    return await as_participant(token, _own_config)
+    return await as_participant(token, _own_config, urgent=True)
 
 
 def _own_config(_session: Session, participant: Participant, design: Design) -> PageConfig:
@@ -204,7 +204,7 @@ async def calibration(body: CalibrationCreate, token: Token, as_participant: Wri
 @router.post("/participants/{token}/complete", response_model=CompletionPublic)
 async def finish(token: Token, as_participant: WritesDep) -> CompletionPublic:
     """Mark the session done; say where the panel wants the participant sent."""
-    return await as_participant(token, complete)
+    return await as_participant(token, complete, urgent=True)
 
 
 def _without_design(work):

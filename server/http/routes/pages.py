@@ -57,7 +57,7 @@ async def experiment(
     the config says so and the page shows it instead of the consent."""
     served = registry.get(slug)
     if served is None:
-        if await db.run(ever_served, slug):
+        if await db.run(ever_served, slug, urgent=True):
             raise Refusal("closed", "slug", "this study has ended")
         raise Refusal("not_found", "slug", f"there is no study '{slug}' here")
     # Every page about this study speaks its language (errors.py's pages too).
@@ -65,7 +65,7 @@ async def experiment(
     request.state.texts = Texts(served.design.language, served.design.texts)
     query = dict(request.query_params)
     if served.design.recruitment != "link" and "pilot" not in query:
-        visit = await db.run(visit_state, served, query)
+        visit = await db.run(visit_state, served, query, urgent=True)
         if visit == "finished":
             return person_page(request, "finished.html")
         if visit == "full":
@@ -101,9 +101,9 @@ async def _recruiting(db: Database, served: Served) -> State:
     """Whether the study takes newcomers. The page of a link study loads while the database is
     away: it is then taken as open (a start says what is wrong once the database is back)."""
     if served.design.recruitment != "link":
-        return await db.run_autocommit(recruiting_of, served)
+        return await db.run_autocommit(recruiting_of, served, urgent=True)
     try:
-        return await db.run_autocommit(recruiting_of, served)
+        return await db.run_autocommit(recruiting_of, served, urgent=True)
     except (DBAPIError, PoolTimeout):
         return "open"
     except Refusal as refusal:  # the server is busy (`Database.run`)

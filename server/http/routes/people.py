@@ -69,7 +69,7 @@ async def refused_device(request: Request, body: DeviceVisit, served: ServedDep,
     the design admits is not stored, and says so). Limited like session starts."""
     address = request.client.host if request.client else ""
     settings = request.app.state.settings
-    return await db.run(_record_refusal, settings, served, address, body.device_class)
+    return await db.run(_record_refusal, settings, served, address, body.device_class, urgent=True)
 
 
 def _record_refusal(
