@@ -29,8 +29,14 @@ def _load(language: str) -> dict[str, str]:
 
 def languages() -> list[str]:
     """Every language a catalog ships for."""
+    return list(_shipped())
+
+
+@cache
+def _shipped() -> tuple[str, ...]:
+    # The catalogs ship with the package: read once (every page asks, through `base`).
     folder = files("perceptlab.web") / "messages"
-    return sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".json"))
+    return tuple(sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".json")))
 
 
 def keys() -> frozenset[str]:
@@ -40,7 +46,7 @@ def keys() -> frozenset[str]:
 def base(language: str) -> str:
     """The shipped catalog a language tag uses (`de-AT` uses `de`), or '' when none ships."""
     for tag in (language, language.split("-")[0]):
-        if tag in languages():
+        if tag in _shipped():
             return tag
     return ""
 

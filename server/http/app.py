@@ -19,6 +19,7 @@ from perceptlab.server.http.routes import admin, api, pages, people
 from perceptlab.server.http.save_route import install_save_route
 from perceptlab.server.http.security import install_security
 from perceptlab.server.http.throttle import install_throttles
+from perceptlab.server.participation.recruiting_seen import RecruitingSeen
 from perceptlab.server.store.db import Database, make_engine
 from perceptlab.server.store.migrate import is_current
 
@@ -57,6 +58,7 @@ def create_app(settings: Settings | None = None, *, log_problems: bool = True) -
 
     app = FastAPI(title="perceptlab", version=__version__, lifespan=lifespan)
     app.state.settings, app.state.db, app.state.registry = settings, db, registry
+    app.state.recruiting_seen = RecruitingSeen()  # the state pages read a moment ago
     install_error_handlers(app)
     install_throttles(app)
     install_security(app, settings)

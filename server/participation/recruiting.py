@@ -1,7 +1,8 @@
 """Whether an experiment takes new participants: open, paused or closed.
 
 The state is a column of the experiment's row, so every worker and every instance on the
-database sees a change at once (no restart, no message between processes). Paused and closed
+database sees a change (no restart, no message between processes): every start at once, a
+study's page within a second (`recruiting_seen.py`). Paused and closed
 both turn away *new* sessions with a refusal that says so; a session already started may
 always finish (its answers, events and completion are not affected). Pilot sessions may
 still start while a study is paused (to try a change before resuming), not once it is closed.
@@ -13,7 +14,7 @@ from typing import Literal
 
 from perceptlab.server.refusal import Refusal
 from perceptlab.server.store.models import Experiment
-from sqlalchemy import Connection, select, update
+from sqlalchemy import Connection, bindparam, select, update
 from sqlalchemy.orm import Session
 
 State = Literal["open", "paused", "closed"]
@@ -26,8 +27,13 @@ REFUSALS = {
 }
 
 
+# Built once, of the table (not the ORM class): every page load runs it.
+_EXPERIMENTS = Experiment.__table__
+_STATE = select(_EXPERIMENTS.c.recruiting).where(_EXPERIMENTS.c.id == bindparam("id"))
+
+
 def recruiting_state(connection: Connection | Session, experiment_id: int) -> State:
-    return connection.scalar(select(Experiment.recruiting).where(Experiment.id == experiment_id))
+    return connection.scalar(_STATE, {"id": experiment_id})
 
 
 def refuse_closed(state: State, *, pilot: bool = False) -> None:

@@ -5,12 +5,16 @@ started still resumes on a paused study."""
 
 from __future__ import annotations
 
+import time
+
 from helpers.browser import rate_likert, wait_screen
+from perceptlab.server.participation.recruiting_seen import RECENT_S
 
 
 def recruiting(server, action: str, slug: str) -> None:
     done = server.cli("recruiting", action, slug)
     assert done.returncode == 0, done.stderr
+    time.sleep(RECENT_S)  # made in another process: pages show it this much later at most
 
 
 def first_screen(page, url: str) -> str:

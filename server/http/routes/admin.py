@@ -230,6 +230,7 @@ async def recruiting(request: Request, served: ServedDep, db: DbDep) -> Response
     """`action`: pause, resume or close the recruiting of new participants."""
     action = (await _action_fields(request)).get("action", "")
     state = await db.run(_committed(set_recruiting), served.design.slug, action)
+    request.app.state.recruiting_seen.put(served.experiment_id, state)  # its pages: at once
     return _done(request, served.design.slug, {"recruiting": state})
 
 

@@ -17,6 +17,7 @@ from perceptlab.server.messages import Texts
 from perceptlab.server.panels.protocols import full_message, panel_name
 from perceptlab.server.participation.entry import Entry, entry_problem, recruiting_of
 from perceptlab.server.participation.recruiting import State
+from perceptlab.server.participation.recruiting_seen import RecruitingSeen
 from perceptlab.server.participation.visits import ever_served, visit_state
 from perceptlab.server.refusal import Refusal
 from perceptlab.server.store.db import Database
@@ -70,7 +71,8 @@ async def experiment(
             return person_page(request, "finished.html")
         if visit == "full":
             raise Refusal("closed", "slug", full_message(served.design))
-    entry = entry_problem(served.design, await _recruiting(db, served), query)
+    seen = request.app.state.recruiting_seen
+    entry = entry_problem(served.design, await _recruiting(db, served, seen), query)
     return HTMLResponse(_experiment_page(request, served, entry))
 
 
@@ -97,19 +99,25 @@ def _experiment_page(request: Request, served: Served, entry: Entry | None) -> b
     return page
 
 
-async def _recruiting(db: Database, served: Served) -> State:
-    """Whether the study takes newcomers. The page of a link study loads while the database is
+async def _recruiting(db: Database, served: Served, seen: RecruitingSeen) -> State:
+    """Whether the study takes newcomers: as another page read it a moment ago
+    (`recruiting_seen.py`), or read now. The page of a link study loads while the database is
     away: it is then taken as open (a start says what is wrong once the database is back)."""
-    if served.design.recruitment != "link":
-        return await db.run_autocommit(recruiting_of, served, urgent=True)
+    state = seen.get(served.experiment_id)
+    if state is not None:
+        return state
     try:
-        return await db.run_autocommit(recruiting_of, served, urgent=True)
+        state = await db.run_autocommit(recruiting_of, served, urgent=True)
     except (DBAPIError, PoolTimeout):
-        return "open"
-    except Refusal as refusal:  # the server is busy (`Database.run`)
-        if refusal.kind != "unavailable":
+        if served.design.recruitment != "link":
             raise
         return "open"
+    except Refusal as refusal:  # the server is busy (`Database.run`)
+        if refusal.kind != "unavailable" or served.design.recruitment != "link":
+            raise
+        return "open"
+    seen.put(served.experiment_id, state)
+    return state
 
 
 @router.api_route("/e/{slug}/clips/{name}", methods=["GET", "HEAD"], include_in_schema=False)

@@ -163,9 +163,11 @@ def test_paused_and_closed_studies_refuse_new_participants_and_let_started_ones_
         early = started(client, "demo")
         csrf = logged_in(client)
         url = "/admin/e/demo/recruiting"
+        assert '"entry": null' in client.get("/e/demo").text  # read, and kept for other pages
         assert client.post(url, data={"action": "pause"}).status_code == 401  # no CSRF token
         paused = client.post(url, data={"action": "pause", "csrf": csrf}, follow_redirects=False)
         assert paused.status_code == 303
+        assert '"problem": "paused"' in client.get("/e/demo").text, "the dashboard's, at once"
         refused = begin(client, "demo")
         assert refused.status_code == 403
         assert "paused" in refused.json()["detail"][0]["msg"]
