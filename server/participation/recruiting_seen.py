@@ -39,6 +39,3 @@ class RecruitingSeen:
 
     def put(self, experiment_id: int, state: State) -> None:
         self._seen[experiment_id] = (self.clock(), state)
-
-    def forget(self) -> None:
-        self._seen.clear()

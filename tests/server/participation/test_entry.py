@@ -32,7 +32,7 @@ def recruiting(settings, slug: str, action: str, client=None) -> None:
         session.commit()
     engine.dispose()
     if client is not None:
-        client.app.state.recruiting_seen.forget()
+        client.app.state.recruiting_seen = RecruitingSeen()
 
 
 def test_a_paused_or_closed_study_says_so_on_its_page(client, settings):
