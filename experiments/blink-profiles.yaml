@@ -32,9 +32,10 @@ blocks:
   repetitions: 2
   shuffle: true
 practice:
-  # Blinks of the study's kind (Ch2 §2.3: "a brief practice session"), exemplars it does not use.
+  # Blinks of the study's kind (Ch2 §2.3: "a brief practice session"), exemplars it does not use
+  # (a linear blink's exemplars differ only in onset, frames 8-12: practice-1 starts at 13).
   stimuli:
-    - {id: practice-1, file: practice-1.mp4, make: {model: blink, profile: SL, duration_frames: 9, character: photoreal, exemplar: 6}}
+    - {id: practice-1, file: practice-1.mp4, make: {model: blink, profile: SL, duration_frames: 9, character: photoreal, exemplar: 6, onset_frame: 13}}
     - {id: practice-2, file: practice-2.mp4, make: {model: blink, profile: model, duration_frames: 11, character: cartoon, exemplar: 7}}
 calibration:
   # Ch2 §2.3: shown "at actual size, where the inter-ocular distance equals 6 cm"; the blink

@@ -37,10 +37,11 @@ stimuli_file: demo.csv
 blocks:
   order: random
   shuffle: true
+# The practice clips are none of the rated ones (practice-2 is a duration the study does not rate).
 practice:
   stimuli:
     - {id: practice-1, file: practice-1.mp4, make: {model: blink, profile: model, duration_frames: 9, exemplar: 4}}
-    - {id: practice-2, file: practice-2.mp4, make: {model: blink, profile: SL, duration_frames: 13, exemplar: 5}}
+    - {id: practice-2, file: practice-2.mp4, make: {model: blink, profile: SL, duration_frames: 11, exemplar: 5}}
 clips:
   dir: ../stimuli/clips/demo
   fps: 30

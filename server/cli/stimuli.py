@@ -4,6 +4,7 @@ contact sheet of a design's faces."""
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
 from perceptlab.server.cli.common import load
@@ -96,6 +97,7 @@ def _frame_size(text: str) -> tuple[int, int]:
 
 def _stimuli_build(args: argparse.Namespace) -> int:
     from perceptlab.stimuli.pipeline.build import build_clips
+    from perceptlab.stimuli.pipeline.identical import identical_clips
 
     for file in args.files:
         loaded = load(file, check_files=False)
@@ -119,6 +121,13 @@ def _stimuli_build(args: argparse.Namespace) -> int:
             pad={s.file for s in design.every_stimulus},
         )
         print(f"{file}: {len(specs)} clips, manifest {manifest}")
+        for group in identical_clips(manifest):
+            print(
+                f"{file}: note: {' and '.join(group)} are one clip (the same bytes), seen once "
+                "per stimulus; if that is not meant, give each a make of its own (a duration, an "
+                "exemplar, an onset_frame)",
+                file=sys.stderr,
+            )
     return 0
 
 

@@ -39,6 +39,7 @@ BLINK_KEYS = {
     "clip_frames",
     "render",
 }
+ONSETS = 5  # distinct default onset frames, 8 to 12 (see render_blink)
 FACTOR = 10  # render-rate multiple for motion blur: 300 fps for 30 fps clips
 LOWER_LID = ("both", "vertical", "horizontal", "none")
 
@@ -81,7 +82,10 @@ def render_blink(
     except ValueError as exc:
         key = str(exc).split(":")[0]
         raise ValueError(named(stimulus, key if key in BLINK_KEYS else "profile", exc)) from exc
-    onset = integer(stimulus, "onset_frame", make.get("onset_frame", 8 + (exemplar - 1) % 4))
+    # A linear or ease profile is the same curve for every exemplar of a duration: only the
+    # onset tells its exemplars apart, so five onsets make the five exemplars per duration of
+    # Ch2 Exp2 five clips ("100 unique blink animations"), not four and a repeat.
+    onset = integer(stimulus, "onset_frame", make.get("onset_frame", 8 + (exemplar - 1) % ONSETS))
     blink_frames = (len(hi) - 1) // FACTOR + 1
     n = max(36, onset + blink_frames + 8)
     if "clip_frames" in make:

@@ -20,7 +20,7 @@ H.264 MP4 or VP9 WebM with its curve CSV beside it.
     ``lower_lid``      both | vertical | horizontal | none (Ch2 Exp3); default: what the
                         character's rig can do (photoreal both, cartoon vertical, §2.3.3)
     ``seed``           the stored seed of the exemplar selection (default 0)
-    ``onset_frame``    frame at which the blink starts (default 8 + (exemplar − 1) mod 4)
+    ``onset_frame``    frame at which the blink starts (default 8 + (exemplar − 1) mod 5)
     ``clip_frames``    clip length (default: at least 36 frames, 1.2 s at 30 fps)
 
 ``make`` keys of ``model: smile`` (Ch3, Ch4; :mod:`~.smile_clip`, head of

@@ -11,7 +11,7 @@ import random
 import time
 
 import pytest
-from helpers.browser import rate_likert, wait_screen
+from helpers.browser import rate_likert, session_state, wait_screen
 
 TRIALS = 20  # the demo: 2 practice trials and 18 rated ones, 7-point Likert
 OFFLINE_S = 60
@@ -74,6 +74,10 @@ def test_a_minute_offline_mid_session_loses_nothing(page, context, live_server):
         answer(page, index, pressed, rng)
     page.wait_for_selector("body[data-trial='6'][data-phase='ready']")
     page.wait_for_timeout(500)  # trial 6 has prefetched the clips of trials 7 and 8
+    # Trial 9's clip must be one this browser has not fetched: a clip already fetched is in its
+    # HTTP cache, which Chromium serves offline too.
+    urls = [trial["clip_url"] for trial in session_state(page, live_server, "demo")["trials"]]
+    assert urls[9] not in urls[:9], "the demo shows one clip twice (two files, the same bytes?)"
     context.set_offline(True)
     for index in (6, 7, 8):  # answered from loaded clips; the responses wait in the outbox
         answer(page, index, pressed, rng)

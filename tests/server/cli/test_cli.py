@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import json
+import re
 import shutil
 import subprocess
 import sys
@@ -71,6 +72,14 @@ def test_the_eight_thesis_designs_build_every_clip_with_the_mesh_and_validate(tm
         "stimuli", "build", "--quiet", "--render", "mesh", "--size", "64x48", *files, timeout=3600
     )
     assert built.returncode == 0, built.stderr
+    # No two stimuli are one clip, but for the recorded blinks that close fully: naturally
+    # closed is fully closed for them (Ch2 Exp1: "as many as 50%" of real blinks do not).
+    notes = [line for line in built.stderr.splitlines() if ": note: " in line]
+    pairs = [re.search(r"note: (\S+)-FC-(\d+)\.mp4 and (\S+)-NC-(\d+)\.mp4 are", n) for n in notes]
+    assert notes and all(
+        p and p[1] == p[3] and p[2] == p[4] and "-real-" in p[1] and "blink-closure" in n
+        for p, n in zip(pairs, notes, strict=True)
+    ), notes
     checked = perceptlab("validate", *files)
     assert checked.returncode == 0, checked.stderr
     assert checked.stdout.count(": ok (") == 8
@@ -93,6 +102,24 @@ def test_the_eight_thesis_designs_build_every_clip_with_the_mesh_and_validate(tm
     frame = _decode_first(loaded.clip_dir / spec.file)
     rest = mesh_face(str(spec.make.get("character", "SD")), 48, 64).draw(np.zeros((7, 3)))
     assert np.abs(frame - rest).mean() < 5
+
+
+def test_stimuli_build_notes_two_stimuli_that_are_one_clip(tmp_path):
+    design = (ROOT / "experiments" / "demo.yaml").read_text(encoding="utf-8")
+    # practice-2 made the very clip linear-13-1 is: the build says so, and still succeeds.
+    same = "make: {model: blink, profile: SL, duration_frames: 13, exemplar: 1}"
+    design = re.sub(r"make: \{model: blink, profile: SL, duration_frames: 11[^}]*\}", same, design)
+    folder = tmp_path / "experiments"  # its clips go to tmp_path / "stimuli"
+    folder.mkdir()
+    (folder / "demo.yaml").write_text(design, encoding="utf-8")
+    shutil.copy(ROOT / "experiments" / "demo.csv", folder)
+    built = perceptlab("stimuli", "build", "--quiet", "--size", "64x48", str(folder / "demo.yaml"))
+    assert built.returncode == 0, built.stderr
+    assert built.stderr.splitlines() == [
+        f"{folder / 'demo.yaml'}: note: linear-13-1.mp4 and practice-2.mp4 are one clip (the "
+        "same bytes), seen once per stimulus; if that is not meant, give each a make of its own "
+        "(a duration, an exemplar, an onset_frame)"
+    ]
 
 
 def test_stimuli_build_refuses_a_bad_size_or_job_count_before_building():
