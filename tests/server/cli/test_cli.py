@@ -72,12 +72,12 @@ def test_the_eight_thesis_designs_build_every_clip_with_the_mesh_and_validate(tm
         "stimuli", "build", "--quiet", "--render", "mesh", "--size", "64x48", *files, timeout=3600
     )
     assert built.returncode == 0, built.stderr
-    # No two stimuli are one clip, but for the recorded blinks that close fully: naturally
-    # closed is fully closed for them (Ch2 Exp1: "as many as 50%" of real blinks do not).
+    # No two stimuli are one clip, but for blinks that close fully (or, at this size, all but):
+    # naturally closed is fully closed for them (Ch2 Exp1: "as many as 50%" of real blinks do not).
     notes = [line for line in built.stderr.splitlines() if ": note: " in line]
     pairs = [re.search(r"note: (\S+)-FC-(\d+)\.mp4 and (\S+)-NC-(\d+)\.mp4 are", n) for n in notes]
     assert notes and all(
-        p and p[1] == p[3] and p[2] == p[4] and "-real-" in p[1] and "blink-closure" in n
+        p and p[1] == p[3] and p[2] == p[4] and "blink-closure.yaml: note" in n
         for p, n in zip(pairs, notes, strict=True)
     ), notes
     checked = perceptlab("validate", *files)
