@@ -11,6 +11,7 @@ PACKAGES = ["perceptlab.analysis", "perceptlab.stimuli"]
 SLOW = {
     "perceptlab.stimuli.models.plot",
     "perceptlab.stimuli.models.synthetic_smiles",
+    "perceptlab.stimuli.pipeline.identical",
     "perceptlab.stimuli.pipeline.smile_clip",
 }
 

@@ -8,7 +8,8 @@ the clips its versions name, under content-addressed names (`clips.py`).
 `reload()` reads the folder again while serving (the watcher, `server/http/design_watch.py`,
 calls it on every change, and so does the dashboard's *Reload designs*): an edited design
 becomes a new version for new participants, and so do clips rebuilt with other bytes; a design
-whose clips were missing is served once they are built. A design broken by an edit, or whose
+whose clips were missing is served once they are built (and not while a build still writes
+them: `stimuli/pipeline/build_lock.py`). A design broken by an edit, or whose
 file is removed, keeps being served as it was, and the problem is shown on the dashboard: a typo
 saved in an editor must not stop a running study. So is a version whose pinned clips are gone.
 """
@@ -26,6 +27,7 @@ from perceptlab.server.catalog.pins import Pins, VersionedClips, identity, pin, 
 from perceptlab.server.design.loading import DesignError, LoadedDesign, load_design
 from perceptlab.server.design.schema import Design
 from perceptlab.server.store.models import Experiment, ExperimentVersion, Participant
+from perceptlab.stimuli.pipeline.build_lock import being_built
 from pydantic import ValidationError
 from sqlalchemy import func, select
 from sqlalchemy.exc import IntegrityError, SQLAlchemyError
@@ -58,6 +60,9 @@ class Registry:
         self._reloading = threading.Lock()
         self.folder: Path | None = None
         self.problems: list[str] = []
+        # Designs whose clip folder a build holds (`build_lock.py`): what they served before, if
+        # anything, is served until a reload after the build (the watcher's next tick).
+        self.deferred: list[str] = []
         self._quiet = False  # the first load of a caller that lists the problems itself
 
     def load_folder(self, folder: Path, *, log_problems: bool = True) -> None:
@@ -73,12 +78,15 @@ class Registry:
         if self.folder is None:
             return []
         with self._reloading:  # the watcher and the dashboard may ask at once
-            changed, problems = [], []
+            changed, problems, deferred = [], [], []
             for path in sorted(self.folder.glob("*.yaml")):
                 try:
                     loaded = load_design(path)
                 except DesignError as error:
                     problems.append(_summary(path, error))
+                    continue
+                if being_built(loaded.clip_dir):  # between its renders and its padding
+                    deferred.append(f"{path}: clips being built in {loaded.clip_dir}")
                     continue
                 current = self._served.get(loaded.design.slug)
                 if current is None or current.identity != self._identity(loaded):
@@ -92,6 +100,10 @@ class Registry:
                 for line in gone:
                     log.error("%s", line)
             self.problems = problems + gone
+            if deferred != self.deferred:
+                for line in deferred:
+                    log.info("%s: read again once the build ends", line)
+            self.deferred = deferred
             return changed
 
     def watched(self) -> list[Path]:

@@ -6,7 +6,8 @@ Each worker watches for itself (with `watchfiles`: inotify on Linux; set
 served within about a second, with no restart. A folder that does not exist yet (the clip folder
 of a design whose clips are not built) cannot be watched: whether it has appeared is checked
 every `TICK_S`, and once it has it is watched, and the folders are read once more a tick after
-each watch begins (what changed before it began was seen by no one). Versions are recorded in
+each watch begins (what changed before it began was seen by no one), and every tick while a
+build holds a clip folder (the registry waits for its padded clips). Versions are recorded in
 the database as at start-up, so several workers or instances that see the same change agree on
 its number.
 Off with ``PERCEPTLAB_WATCH_DESIGNS=false``; the dashboard's *Reload designs* still works.
@@ -64,7 +65,8 @@ async def watch(registry: Registry, stop: asyncio.Event) -> None:
         )
         unseen = True  # what changed between the last reload and this watch's start
         async for batch in changes:
-            if not batch and not unseen and not any(folder.is_dir() for folder in awaited):
+            waiting = unseen or registry.deferred or any(folder.is_dir() for folder in awaited)
+            if not batch and not waiting:
                 continue
             unseen = False
             try:

@@ -8,7 +8,8 @@ of your own (:data:`EXTERNAL`): it is checked and listed, never rendered or over
 every clip is rendered, the clips it renders are padded to one size (:mod:`~.padding`), so that
 their sizes tell no level apart (``pad`` may name fewer: clips that are also rendered one at a
 time on demand are left as :func:`render_clip` writes them); the manifest records the padded
-files' sha256.
+files' sha256. While it writes, the build holds the folder's lock (:mod:`~.build_lock`), so that a
+server watching the folder waits for the padded clips.
 
 Manifest columns: ``stimulus, file, curve, fps, frames, sha256, spec_hash``, then one column per
 factor (union over the specs, in first-seen order). ``spec_hash`` covers the spec, the render
@@ -39,6 +40,7 @@ from functools import lru_cache
 from importlib import resources
 from pathlib import Path
 
+from perceptlab.stimuli.pipeline.build_lock import building
 from perceptlab.stimuli.pipeline.clip import check_keys
 from perceptlab.stimuli.pipeline.clip_file import (
     EXTERNAL,
@@ -314,7 +316,21 @@ def build_clips(
     jobs = default_jobs() if jobs is None else jobs
     if jobs < 1:
         raise ValueError(f"jobs: must be >= 1, got {jobs}")
-    out_dir.mkdir(parents=True, exist_ok=True)
+    with building(out_dir):  # a server watching the folder waits for the padded clips
+        return _build(specs, out_dir, factors, fps, width, height, progress, jobs, pad)
+
+
+def _build(
+    specs: Sequence[ClipSpec],
+    out_dir: Path,
+    factors: list[str],
+    fps: int,
+    width: int,
+    height: int,
+    progress: bool,
+    jobs: int,
+    pad: Collection[str] | None,
+) -> Path:
     manifest = out_dir / "manifest.csv"
     old = _read_manifest(manifest)
     rows: dict[str, dict[str, str]] = {}

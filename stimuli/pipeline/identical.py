@@ -32,8 +32,15 @@ def identical_clips(manifest: Path) -> list[list[str]]:
 
     Examples
     --------
-    >>> identical_clips(Path("stimuli/clips/demo/manifest.csv"))  # doctest: +SKIP
-    [['linear-13-1.mp4', 'practice-2.mp4']]
+    Two linear blinks of one duration starting on one frame are one clip:
+
+    >>> import tempfile
+    >>> from perceptlab.stimuli.pipeline.build import ClipSpec, build_clips
+    >>> out = Path(tempfile.mkdtemp())
+    >>> same = {"model": "blink", "profile": "SL", "duration_frames": 9, "blur": "none"}
+    >>> specs = [ClipSpec("a", "a.mp4", {}, same), ClipSpec("b", "b.mp4", {}, same)]
+    >>> identical_clips(build_clips(specs, out, width=64, height=48, progress=False))
+    [['a.mp4', 'b.mp4']]
     """
     by_bytes: dict[str, list[str]] = defaultdict(list)
     with Path(manifest).open(newline="") as fh:

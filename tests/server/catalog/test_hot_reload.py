@@ -4,6 +4,7 @@ the version they started on."""
 
 from __future__ import annotations
 
+import shutil
 import time
 import uuid
 from pathlib import Path
@@ -11,6 +12,7 @@ from pathlib import Path
 import pytest
 from helpers.clips import build_design_clips
 from helpers.taking_part import app_client
+from perceptlab.stimuli.pipeline.build_lock import building
 
 TOKEN = "t0ken-for-the-hot-reload-tests"
 BEARER = {"Authorization": f"Bearer {TOKEN}"}
@@ -82,6 +84,31 @@ def test_a_clip_built_while_serving_becomes_playable_without_restart(sqlite_url,
         kept = client.get(f"/api/participants/{state['token']}").json()["trials"]
         assert {t["clip_url"]: client.get(t["clip_url"]).content for t in kept} == names
         assert client.app.state.registry.problems == []
+
+
+@pytest.mark.slow
+def test_clips_written_while_a_build_holds_the_folder_are_served_once_it_ends(sqlite_url, tmp_path):
+    """A build renders every clip, then pads them all to one size: a server that took the clips
+    in between would serve a version that exists for a moment (the clips' sizes telling their
+    levels apart), then the padded one. While a build holds the folder it is not read; the
+    watcher reads it a tick after the build ends, with no further change to the files."""
+    ready = tmp_path / "ready"  # the clips, built elsewhere first
+    ready.mkdir()
+    build_design_clips(folder_with_design(ready) / "reload-test.yaml")
+    folder = folder_with_design(tmp_path)
+    clips = folder / "clips" / "reload-test"
+    with app_client(sqlite_url, folder, admin_token=TOKEN) as client:
+        assert client.get("/api/e/reload-test/config").status_code == 404
+        with building(clips):  # as build_clips holds it while it writes
+            built = ready / "experiments" / "clips" / "reload-test"
+            shutil.copytree(built, clips, dirs_exist_ok=True)
+            until(lambda: client.app.state.registry.deferred)
+            time.sleep(1.5)  # more than a tick and the watcher's debounce
+            assert client.get("/api/e/reload-test/config").status_code == 404
+            assert "clips being built in" in client.app.state.registry.deferred[0]
+        until(lambda: client.get("/api/e/reload-test/config").status_code == 200, seconds=5)
+        assert client.get("/api/e/reload-test/config").json()["version"] == 1
+        assert client.app.state.registry.problems == client.app.state.registry.deferred == []
 
 
 @pytest.mark.slow
