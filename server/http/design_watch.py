@@ -65,8 +65,8 @@ async def watch(registry: Registry, stop: asyncio.Event) -> None:
         )
         unseen = True  # what changed between the last reload and this watch's start
         async for batch in changes:
-            waiting = unseen or registry.deferred or any(folder.is_dir() for folder in awaited)
-            if not batch and not waiting:
+            due = unseen or registry.deferred or any(folder.is_dir() for folder in awaited)
+            if not batch and not due:  # a tick with nothing to read again
                 continue
             unseen = False
             try:

@@ -55,7 +55,15 @@ from perceptlab.stimuli.pipeline.workers import default_jobs, run_tasks
 
 FIXED_COLUMNS = ("stimulus", "file", "curve", "fps", "frames", "sha256", "spec_hash")
 
-__all__ = ["EXTERNAL", "ClipSpec", "build_clips", "curve_path", "file_sha256", "render_clip"]
+__all__ = [
+    "EXTERNAL",
+    "ClipSpec",
+    "build_clips",
+    "curve_path",
+    "file_sha256",
+    "read_manifest",
+    "render_clip",
+]
 
 
 @dataclass(frozen=True)
@@ -154,7 +162,8 @@ def _validate(specs: Sequence[ClipSpec], fps: int, width: int, height: int) -> l
     return factors
 
 
-def _read_manifest(path: Path) -> dict[str, dict[str, str]]:
+def read_manifest(path: Path) -> dict[str, dict[str, str]]:
+    """A build's ``manifest.csv`` as rows by stimulus, in file order (empty if there is none)."""
     if not path.exists():
         return {}
     with path.open(newline="") as fh:
@@ -332,7 +341,7 @@ def _build(
     pad: Collection[str] | None,
 ) -> Path:
     manifest = out_dir / "manifest.csv"
-    old = _read_manifest(manifest)
+    old = read_manifest(manifest)
     rows: dict[str, dict[str, str]] = {}
     todo: list[tuple[ClipSpec, str]] = []
     for spec in specs:

@@ -9,9 +9,10 @@ twice names one file twice instead.
 
 from __future__ import annotations
 
-import csv
 from collections import defaultdict
 from pathlib import Path
+
+from perceptlab.stimuli.pipeline.build import read_manifest
 
 __all__ = ["identical_clips"]
 
@@ -43,7 +44,6 @@ def identical_clips(manifest: Path) -> list[list[str]]:
     [['a.mp4', 'b.mp4']]
     """
     by_bytes: dict[str, list[str]] = defaultdict(list)
-    with Path(manifest).open(newline="") as fh:
-        for row in csv.DictReader(fh):
-            by_bytes[row["sha256"]].append(row["file"])  # a build's files are unique
+    for row in read_manifest(Path(manifest)).values():
+        by_bytes[row["sha256"]].append(row["file"])  # a build's files are unique
     return [files for files in by_bytes.values() if len(files) > 1]
